@@ -51,7 +51,13 @@ class BetaVAE(nn.Module):
     beta : float, default 20
         Weight of the KL term (β = 1 is the plain VAE).
     dropout : float, default 0.5
-        Dropout after every hidden convolutional layer, encoder and decoder.
+        Dropout rate in encoder and decoder.
+    dropout_layers : {"all", "ends"}, default "all"
+        Where the dropout sits: after every hidden convolutional layer, or only
+        after the encoder's last and the decoder's first (next to the latent code).
+        Element-wise dropout of 0.5 on all nine hidden layers drowns small image
+        details (the ice sheet covers 1.5–4 % of the pixels) in noise; "ends"
+        regularises the code as strongly and leaves the pixels' path clear.
     recon : {"bernoulli", "gaussian"}, default "bernoulli"
         Reconstruction likelihood on [0, 1] pixels: Bernoulli (binary cross-entropy
         on logits) or unit-variance Gaussian (half the squared error).  Both are
@@ -59,7 +65,7 @@ class BetaVAE(nn.Module):
     """
 
     def __init__(self, latent_dim: int = 32, beta: float = 20.0, dropout: float = 0.5,
-                 recon: str = "bernoulli"):
+                 recon: str = "bernoulli", dropout_layers: str = "all"):
         super().__init__()
         if isinstance(latent_dim, bool) or not isinstance(latent_dim, (int, np.integer)) or latent_dim < 1:
             raise ValueError(f"latent_dim must be a positive integer; got {latent_dim!r}")
@@ -69,11 +75,18 @@ class BetaVAE(nn.Module):
             raise ValueError(f"dropout must lie in [0, 1); got {dropout!r}")
         if recon not in ("bernoulli", "gaussian"):
             raise ValueError(f"recon must be 'bernoulli' or 'gaussian'; got {recon!r}")
+        if dropout_layers not in ("all", "ends"):
+            raise ValueError(f"dropout_layers must be 'all' or 'ends'; got {dropout_layers!r}")
         self.latent_dim, self.beta, self.dropout, self.recon = int(latent_dim), float(beta), float(dropout), recon
+        self.dropout_layers = dropout_layers
+        last = len(_CHANNELS) - 1
+        # every block keeps its Dropout module (p = 0 where off), so both layouts share state-dict keys
+        p_enc = [dropout if dropout_layers == "all" or i == last else 0.0 for i in range(len(_CHANNELS))]
+        p_dec = [dropout if dropout_layers == "all" or i == 0 else 0.0 for i in range(last)]
         enc: list[nn.Module] = []
         c_in = 3
-        for c in _CHANNELS:
-            enc += _block(nn.Conv2d(c_in, c, 4, stride=2, padding=1), c, dropout)
+        for c, p in zip(_CHANNELS, p_enc):
+            enc += _block(nn.Conv2d(c_in, c, 4, stride=2, padding=1), c, p)
             c_in = c
         self.encoder = nn.Sequential(*enc, nn.Flatten())
         flat = _CHANNELS[-1] * 2 * 2
@@ -81,14 +94,15 @@ class BetaVAE(nn.Module):
         self.from_z = nn.Linear(self.latent_dim, flat)
         dec: list[nn.Module] = []
         rev = list(_CHANNELS[::-1])  # 128, 64, 64, 32, 32
-        for c_a, c_b in zip(rev[:-1], rev[1:]):
-            dec += _block(nn.ConvTranspose2d(c_a, c_b, 4, stride=2, padding=1), c_b, dropout)
+        for c_a, c_b, p in zip(rev[:-1], rev[1:], p_dec):
+            dec += _block(nn.ConvTranspose2d(c_a, c_b, 4, stride=2, padding=1), c_b, p)
         dec.append(nn.ConvTranspose2d(rev[-1], 3, 4, stride=2, padding=1))  # 32 → 64, pixel logits
         self.decoder = nn.Sequential(*dec)
 
     def config(self) -> dict:
         """Constructor arguments, as stored in a checkpoint."""
-        return {"latent_dim": self.latent_dim, "beta": self.beta, "dropout": self.dropout, "recon": self.recon}
+        return {"latent_dim": self.latent_dim, "beta": self.beta, "dropout": self.dropout, "recon": self.recon,
+                "dropout_layers": self.dropout_layers}
 
     def encode_stats(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Posterior mean and log-variance for a batch (N, 3, 64, 64) in [0, 1]."""
@@ -104,8 +118,12 @@ class BetaVAE(nn.Module):
         z = mu + torch.randn_like(mu) * torch.exp(0.5 * logvar) if self.training else mu
         return self.decode_logits(z), mu, logvar
 
-    def loss_terms(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(loss, recon, kl) per image averaged over the batch; loss = recon + β·KL."""
+    def loss_terms(self, x: torch.Tensor, beta: float | None = None
+                   ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(loss, recon, kl) per image averaged over the batch; loss = recon + β·KL.
+
+        ``beta`` overrides the model's β for this batch (the KL warm-up of training).
+        """
         logits, mu, logvar = self(x)
         if self.recon == "bernoulli":
             rec = F.binary_cross_entropy_with_logits(logits, x, reduction="none")
@@ -113,7 +131,7 @@ class BetaVAE(nn.Module):
             rec = 0.5 * (torch.sigmoid(logits) - x) ** 2
         rec = rec.flatten(1).sum(1).mean()
         kl = (0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar)).sum(1).mean()
-        return rec + self.beta * kl, rec, kl
+        return rec + (self.beta if beta is None else float(beta)) * kl, rec, kl
 
 
 # ---------------------------------------------------------------------------------------------
@@ -157,8 +175,9 @@ def _model_device(model: nn.Module) -> torch.device:
 
 def train_vae(images, *, epochs: int, batch_size: int = 64, lr: float = 1e-3, seed: int,
               latent_dim: int = 32, beta: float = 20.0, dropout: float = 0.5, recon: str = "bernoulli",
-              device=None, progress: bool = True, model: BetaVAE | None = None,
-              max_seconds: float | None = None) -> tuple[BetaVAE, pd.DataFrame]:
+              dropout_layers: str = "all", device=None, progress: bool = True, model: BetaVAE | None = None,
+              max_seconds: float | None = None, beta_warmup_epochs: int = 0,
+              on_epoch_end=None) -> tuple[BetaVAE, pd.DataFrame]:
     """Train a :class:`BetaVAE` with Adam on ``images``; seeded and reproducible on one device.
 
     Parameters
@@ -171,7 +190,7 @@ def train_vae(images, *, epochs: int, batch_size: int = 64, lr: float = 1e-3, se
         Minibatch size and Adam's learning rate.
     seed : int
         Seeds the weights, the reparameterisation noise, dropout and the shuffle.
-    latent_dim, beta, dropout, recon
+    latent_dim, beta, dropout, recon, dropout_layers
         Passed to :class:`BetaVAE` (ignored when ``model`` is given).
     device : str or torch.device, optional
         ``None`` picks CUDA when available, else CPU.
@@ -181,14 +200,25 @@ def train_vae(images, *, epochs: int, batch_size: int = 64, lr: float = 1e-3, se
         Continue training this model instead of a fresh one.
     max_seconds : float, optional
         Stop after the epoch during which this much wall time has passed.
+    beta_warmup_epochs : int, default 0
+        KL warm-up (Bowman et al. 2016): the KL weight rises linearly from β/W in
+        the first epoch to the model's β at epoch W = ``beta_warmup_epochs`` and
+        stays there.  Small image details (the ice sheet) are learnt while the KL
+        pressure is low and kept afterwards only if they pay for their KL; without
+        warm-up a large β can close every latent but the dominant ones before the
+        details are found.  0 trains at β throughout.
+    on_epoch_end : callable, optional
+        Called as ``on_epoch_end(epoch, model, row)`` after each epoch with the model
+        in eval mode (for checkpoints or held-out scores during long runs).
 
     Returns
     -------
     model : BetaVAE
         In eval mode.
     history : pandas.DataFrame
-        One row per epoch: ``epoch``, ``loss``, ``recon``, ``kl`` (means over the
-        epoch's batches, per image) and ``seconds`` (cumulative).
+        One row per epoch: ``epoch``, ``beta`` (the KL weight used), ``loss``,
+        ``recon``, ``kl`` (means over the epoch's batches, per image) and
+        ``seconds`` (cumulative).
     """
     if isinstance(epochs, bool) or not isinstance(epochs, (int, np.integer)) or epochs < 1:
         raise ValueError(f"epochs must be a positive integer; got {epochs!r}")
@@ -196,13 +226,19 @@ def train_vae(images, *, epochs: int, batch_size: int = 64, lr: float = 1e-3, se
         raise ValueError(f"batch_size must be an integer >= 2 (batch norm needs 2 images); got {batch_size!r}")
     if not (isinstance(lr, (int, float)) and lr > 0):
         raise ValueError(f"lr must be a positive number; got {lr!r}")
+    if isinstance(beta_warmup_epochs, bool) or not isinstance(beta_warmup_epochs, (int, np.integer)) \
+            or beta_warmup_epochs < 0:
+        raise ValueError(f"beta_warmup_epochs must be an integer >= 0; got {beta_warmup_epochs!r}")
+    if on_epoch_end is not None and not callable(on_epoch_end):
+        raise ValueError(f"on_epoch_end must be callable; got {type(on_epoch_end).__name__}")
     data = _as_uint8_or_unit(images)
     if len(data) < 2:
         raise ValueError(f"images must hold at least 2 images (batch norm); got {len(data)}")
     dev = _device(device)
     torch.manual_seed(seed)
     if model is None:
-        model = BetaVAE(latent_dim=latent_dim, beta=beta, dropout=dropout, recon=recon)
+        model = BetaVAE(latent_dim=latent_dim, beta=beta, dropout=dropout, recon=recon,
+                        dropout_layers=dropout_layers)
     model = model.to(dev)
     opt = torch.optim.Adam(model.parameters(), lr=lr)
     gen = torch.Generator().manual_seed(int(seed))
@@ -220,25 +256,30 @@ def train_vae(images, *, epochs: int, batch_size: int = 64, lr: float = 1e-3, se
         bar = tqdm(bar, desc="Beta-VAE", unit="epoch")
     model.train()
     for epoch in bar:
+        beta_now = model.beta * min(1.0, epoch / beta_warmup_epochs) if beta_warmup_epochs else model.beta
         sums = np.zeros(3)
         count = 0
         for (batch,) in loader:
             x = _to_tensor(batch.to(dev, non_blocking=True))
-            loss, rec, kl = model.loss_terms(x)
+            loss, rec, kl = model.loss_terms(x, beta=beta_now)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
             sums += len(x) * np.array([loss.item(), rec.item(), kl.item()])
             count += len(x)
         loss_m, rec_m, kl_m = sums / count
-        rows.append({"epoch": epoch, "loss": loss_m, "recon": rec_m, "kl": kl_m,
+        rows.append({"epoch": epoch, "beta": beta_now, "loss": loss_m, "recon": rec_m, "kl": kl_m,
                      "seconds": time.perf_counter() - t0})
         if progress:
-            bar.set_postfix(loss=f"{loss_m:.1f}", recon=f"{rec_m:.1f}", kl=f"{kl_m:.2f}")
+            bar.set_postfix(beta=f"{beta_now:.3g}", loss=f"{loss_m:.1f}", recon=f"{rec_m:.1f}", kl=f"{kl_m:.2f}")
+        if on_epoch_end is not None:
+            model.eval()
+            on_epoch_end(epoch, model, dict(rows[-1]))
+            model.train()
         if max_seconds is not None and time.perf_counter() - t0 >= max_seconds:
             break
     model.eval()
-    return model, pd.DataFrame(rows, columns=["epoch", "loss", "recon", "kl", "seconds"])
+    return model, pd.DataFrame(rows, columns=["epoch", "beta", "loss", "recon", "kl", "seconds"])
 
 
 @torch.no_grad()
@@ -360,8 +401,9 @@ def load_checkpoint(path: str | os.PathLike, *, device=None) -> tuple[BetaVAE, d
     if blob["format"] != CHECKPOINT_FORMAT:
         raise ValueError(f"{path} has format {blob['format']!r}; {expected}")
     cfg = blob["config"]
-    if not isinstance(cfg, dict) or set(cfg) != {"latent_dim", "beta", "dropout", "recon"}:
-        raise ValueError(f"{path} has config {cfg!r}; {expected} with latent_dim, beta, dropout, recon")
+    keys = {"latent_dim", "beta", "dropout", "recon", "dropout_layers"}
+    if not isinstance(cfg, dict) or set(cfg) != keys:
+        raise ValueError(f"{path} has config {cfg!r}; {expected} with {', '.join(sorted(keys))}")
     try:
         model = BetaVAE(**cfg)
         model.load_state_dict(blob["state_dict"], strict=True)

@@ -39,9 +39,29 @@ def test_architecture_maps_64_pixels_to_the_latent_and_back():
     assert all(l.p == 0.5 for l in m.modules() if isinstance(l, torch.nn.Dropout))
 
 
+def test_dropout_can_sit_next_to_the_code_only_with_the_same_state_dict_keys():
+    ends = BetaVAE(latent_dim=8, dropout_layers="ends")
+    rates = [l.p for l in ends.modules() if isinstance(l, torch.nn.Dropout)]
+    assert rates == [0, 0, 0, 0, 0.5, 0.5, 0, 0, 0]  # encoder's last, decoder's first
+    assert ends.state_dict().keys() == BetaVAE(latent_dim=8).state_dict().keys()
+    with pytest.raises(ValueError, match="dropout_layers"):
+        BetaVAE(dropout_layers="middle")
+
+
+def test_kl_warm_up_raises_beta_linearly_and_the_callback_sees_each_epoch(images):
+    seen = []
+    _, hist = train_vae(images[0][:32], epochs=4, batch_size=16, seed=3, beta=8.0, beta_warmup_epochs=2,
+                        progress=False, device="cpu",
+                        on_epoch_end=lambda epoch, model, row: seen.append((epoch, model.training, row["beta"])))
+    assert hist["beta"].tolist() == [4.0, 8.0, 8.0, 8.0]
+    assert seen == [(1, False, 4.0), (2, False, 8.0), (3, False, 8.0), (4, False, 8.0)]
+    with pytest.raises(ValueError, match="beta_warmup_epochs"):
+        train_vae(images[0][:32], epochs=1, seed=0, beta_warmup_epochs=-1, progress=False)
+
+
 def test_a_few_training_steps_lower_the_loss(trained):
     _, hist = trained
-    assert list(hist.columns[:4]) == ["epoch", "loss", "recon", "kl"]
+    assert list(hist.columns[:5]) == ["epoch", "beta", "loss", "recon", "kl"]
     assert len(hist) == 4
     assert hist["loss"].iloc[-1] < hist["loss"].iloc[0]
 
