@@ -581,16 +581,25 @@ def _attach_payload(p, c: int, robot: int, cfg: WorldConfig) -> int:
     return body
 
 
+# The on-board camera: mast height (m), pitch (degrees, negative is down) and field of view (degrees).
+_CAMERA_HEIGHT_M = 1.0
+_CAMERA_PITCH_DEG = -15.0
+_CAMERA_FOV_DEG = 55.0
+
+
 def onboard_camera_pose(angle_deg: float, config: WorldConfig = WorldConfig(), *,
                         lateral_m: float = 0.0, heading_deg: float = 0.0,
                         distance_before_ramp_m: float = 0.4) -> dict:
-    """Pose of the Husky's front camera while it waits at the foot of the ramp.
+    """Pose of the Husky's camera while it waits at the foot of the ramp.
 
-    The camera is where a front-mounted camera on the Husky's user rail would be
-    (0.45 m ahead of the robot's centre, 0.40 m above the floor) with the robot
-    standing on the floor ``distance_before_ramp_m`` before the ramp's foot,
-    looking straight up the ramp and pitched 10° down.  From there the ramp's rise
-    and the ice tile are both in view, as in the paper's on-board images.
+    The camera sits on a sensor mast at the robot's front (0.45 m ahead of its
+    centre, 1.0 m above the floor) with the robot standing on the floor
+    ``distance_before_ramp_m`` before the ramp's foot, looking straight up the ramp,
+    pitched 15° down, with a 55° field of view.  From there the ramp's outline, its
+    top edge at every angle and the ice tile are in view, as in the paper's on-board
+    images; the ice sheet covers 6–11 % of a 64 × 64 image (from a bumper-height
+    camera, 0.4 m up, it would cover 1.5–4 %, too little for a Beta-VAE with
+    β = 20 to spend a latent on).
 
     Returns
     -------
@@ -601,11 +610,11 @@ def onboard_camera_pose(angle_deg: float, config: WorldConfig = WorldConfig(), *
     del angle  # the pose does not depend on the angle: the robot is on the floor
     x = -distance_before_ramp_m - 0.5 + 0.45
     yaw = math.radians(heading_deg)
-    eye = np.array([x, lateral_m, 0.40])
-    pitch = math.radians(-10.0)
+    eye = np.array([x, lateral_m, _CAMERA_HEIGHT_M])
+    pitch = math.radians(_CAMERA_PITCH_DEG)
     direction = np.array([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)])
     return {"eye": eye.tolist(), "target": (eye + direction).tolist(), "up": [0.0, 0.0, 1.0],
-            "fov_deg": 70.0}
+            "fov_deg": _CAMERA_FOV_DEG}
 
 
 def render(angle_deg: float, ice: bool | int, config: WorldConfig = WorldConfig(), view: str = "overview",

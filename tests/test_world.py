@@ -95,7 +95,7 @@ def test_onboard_view_shows_the_white_ice_patch(angle_deg):
     without = render(angle_deg, False, view="onboard", width=64, height=64).astype(int)
     # pixels turned light grey-white (all channels brighter) by the ice sheet
     whiter = np.all(with_ice - without > 30, axis=-1) & np.all(with_ice > 150, axis=-1)
-    assert whiter.sum() >= 30  # of 4096 pixels; ~50 at 0°, ~150 at 30°
+    assert whiter.sum() >= 200  # of 4096 pixels; ~240 at 0°, ~460 at 30°
 
 
 def test_onboard_view_changes_with_ramp_angle():
