@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["FACTOR_COLUMNS", "draw_factors", "render_factors", "augment_images", "make_images",
-           "load_or_make_images", "white_pixel_count"]
+           "images_for_features", "load_or_make_images", "white_pixel_count"]
 
 #: Columns of the factor table returned with the images, in this order.
 FACTOR_COLUMNS = ("ice", "angle_deg", "lateral_m", "heading_deg", "brightness")
@@ -125,14 +125,53 @@ def make_images(n: int, seed: int, *, size: int = 64, augment: bool = True,
     factors : pandas.DataFrame
         Columns :data:`FACTOR_COLUMNS`; ``ice`` is 0/1.
     """
-    if not isinstance(size, (int, np.integer)) or not 8 <= size <= 512:
-        raise ValueError(f"size must be an integer in [8, 512]; got {size!r}")
     factors = draw_factors(n, seed, augment=augment)
+    return _render_and_augment(factors, seed, size=size, augment=augment, n_jobs=n_jobs), factors
+
+
+def _render_and_augment(factors: pd.DataFrame, seed: int, *, size, augment: bool, n_jobs: int) -> np.ndarray:
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or not 8 <= size <= 512:
+        raise ValueError(f"size must be an integer in [8, 512]; got {size!r}")
     images = render_factors(factors, size=int(size), n_jobs=n_jobs)
     if augment:
         # a second stream for the noise, drawn row-major: the first k images do not depend on n
         images = augment_images(images, factors["brightness"].to_numpy(), seed=np.random.SeedSequence(
             [int(seed), 1]).generate_state(1)[0])
+    return images
+
+
+def images_for_features(features: pd.DataFrame, seed: int, *, size: int = 64, augment: bool = True,
+                        n_jobs: int = 1) -> tuple[np.ndarray, pd.DataFrame]:
+    """On-board images of given (ice, angle_deg) pairs, e.g. the rows of a trials table.
+
+    The ramp in image i has ``features``' ice and angle of row i; pose jitter,
+    brightness and pixel noise are drawn as in :func:`make_images` from ``seed``.
+    This is how a trial is *seen*: the chapter on features encodes these images to
+    fit a region on learned features instead of the simulator's true ones.
+
+    Returns
+    -------
+    images : numpy.ndarray
+        Shape (len(features), size, size, 3), uint8.
+    factors : pandas.DataFrame
+        Columns :data:`FACTOR_COLUMNS`, one row per image, index of ``features``.
+    """
+    if not isinstance(features, pd.DataFrame):
+        raise ValueError(f"features must be a DataFrame with columns ice, angle_deg; got {type(features).__name__}")
+    missing = [c for c in ("ice", "angle_deg") if c not in features.columns]
+    if missing:
+        raise ValueError(f"features lacks column(s) {missing}; images need ice (0/1) and angle_deg (0-30)")
+    ice = features["ice"].to_numpy()
+    angle = features["angle_deg"].to_numpy(dtype=float)
+    if not np.isin(ice, (0, 1)).all():
+        raise ValueError("features column 'ice' must be 0 or 1 in every row")
+    if not (np.isfinite(angle).all() and (angle >= 0).all() and (angle <= 30).all()):
+        raise ValueError("features column 'angle_deg' must lie in [0, 30] degrees in every row")
+    factors = draw_factors(len(features), seed, augment=augment)
+    factors["ice"] = ice.astype(np.int64)
+    factors["angle_deg"] = angle
+    images = _render_and_augment(factors, seed, size=size, augment=augment, n_jobs=n_jobs)
+    factors.index = features.index
     return images, factors
 
 

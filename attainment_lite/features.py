@@ -1,0 +1,165 @@
+"""Learned features: from the Beta-VAE's chosen latents to feature values, and what they cost.
+
+The paper fits its attainment region over latent values picked from the Beta-VAE.
+To compare that region with one fitted on the simulator's true features, each
+chosen latent is read out in its feature's units, fitted on labelled simulated
+images: the ice latent by a logistic curve (giving P[ice], in [0, 1]) and the
+angle latent by a monotone (isotonic) or linear fit in degrees, clipped to the
+schema's [0, 30]°.  :func:`learned_features` then turns a trials table into the one a
+robot that only *sees* would have: every trial's on-board image rendered, encoded
+and read out.  :func:`region_cost` scores the two regions on the same held-out
+trials.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["LatentReadout", "learned_features", "region_cost"]
+
+_ANGLE_RANGE = (0.0, 30.0)
+
+
+def _latent_index(value, name: str, latent_dim: int | None) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0 \
+            or (latent_dim is not None and value >= latent_dim):
+        bound = f"[0, {latent_dim})" if latent_dim is not None else ">= 0"
+        raise ValueError(f"{name} must be a latent index (integer {bound}); got {value!r}")
+    return int(value)
+
+
+class LatentReadout:
+    """Read the chosen latents as features: ``ice`` as P[ice] and ``angle_deg`` in degrees.
+
+    Parameters
+    ----------
+    ice_latent, angle_latent : int
+        Indices of the latents chosen for ice and for the ramp's angle (by
+        :func:`attainment_lite.vae.choose_latents` or by hand).
+    angle_method : {"isotonic", "linear"}, default "isotonic"
+        Monotone fit, or the paper's straight line.
+
+    Attributes
+    ----------
+    ice_classifier_, angle_regressor_ : fitted scikit-learn estimators
+    """
+
+    def __init__(self, ice_latent: int, angle_latent: int, *, angle_method: str = "isotonic"):
+        self.ice_latent = ice_latent
+        self.angle_latent = angle_latent
+        self.angle_method = angle_method
+
+    def _check_z(self, z) -> np.ndarray:
+        z = np.asarray(z, dtype=float)
+        if z.ndim != 2 or not np.isfinite(z).all():
+            raise ValueError(f"z must be a finite 2-D array (images, latents); got shape {z.shape}")
+        for name in ("ice_latent", "angle_latent"):
+            _latent_index(getattr(self, name), name, z.shape[1])
+        return z
+
+    def fit(self, z, factors: pd.DataFrame) -> "LatentReadout":
+        """Fit both read-outs on latents ``z`` of images whose ``factors`` (ice, angle_deg) are known."""
+        from sklearn.isotonic import IsotonicRegression
+        from sklearn.linear_model import LinearRegression, LogisticRegression
+
+        z = self._check_z(z)
+        if self.angle_method not in ("isotonic", "linear"):
+            raise ValueError(f"angle_method must be 'isotonic' or 'linear'; got {self.angle_method!r}")
+        if not isinstance(factors, pd.DataFrame) or len(factors) != len(z):
+            raise ValueError(f"factors must be a DataFrame with one row per image ({len(z)})")
+        missing = [c for c in ("ice", "angle_deg") if c not in factors.columns]
+        if missing:
+            raise ValueError(f"factors lacks column(s) {missing}; the read-out is fitted on known ice and angle_deg")
+        ice = factors["ice"].to_numpy()
+        if not np.isin(ice, (0, 1)).all() or len(np.unique(ice)) < 2:
+            raise ValueError("factors column 'ice' must be 0/1 with both values present")
+        x_ice = z[:, [self.ice_latent]]
+        self.ice_classifier_ = LogisticRegression(C=100.0).fit(x_ice, ice.astype(int))
+        x_angle = z[:, self.angle_latent]
+        angle = factors["angle_deg"].to_numpy(dtype=float)
+        if self.angle_method == "isotonic":
+            self.angle_regressor_ = IsotonicRegression(increasing="auto", out_of_bounds="clip").fit(x_angle, angle)
+        else:
+            self.angle_regressor_ = LinearRegression().fit(x_angle[:, None], angle)
+        return self
+
+    def transform(self, z) -> pd.DataFrame:
+        """Feature table (``ice`` = P[ice] in [0, 1], ``angle_deg`` in [0, 30]) for latents ``z``."""
+        if not hasattr(self, "ice_classifier_"):
+            raise RuntimeError("this LatentReadout is not fitted yet; call fit(z, factors) first")
+        z = self._check_z(z)
+        p_ice = self.ice_classifier_.predict_proba(z[:, [self.ice_latent]])[:, 1]
+        x_angle = z[:, self.angle_latent]
+        if self.angle_method == "isotonic":
+            angle = self.angle_regressor_.predict(x_angle)
+        else:
+            angle = self.angle_regressor_.predict(x_angle[:, None])
+        return pd.DataFrame({"ice": p_ice, "angle_deg": np.clip(angle, *_ANGLE_RANGE)})
+
+    def score(self, z, factors: pd.DataFrame) -> dict:
+        """Held-out quality of the read-out: ice accuracy, angle R² and mean absolute error (°)."""
+        from sklearn.metrics import mean_absolute_error, r2_score
+
+        out = self.transform(z)
+        ice = factors["ice"].to_numpy().astype(int)
+        angle = factors["angle_deg"].to_numpy(dtype=float)
+        return {"ice_accuracy": float(((out["ice"].to_numpy() >= 0.5).astype(int) == ice).mean()),
+                "angle_r2": float(r2_score(angle, out["angle_deg"])),
+                "angle_mae_deg": float(mean_absolute_error(angle, out["angle_deg"])),
+                "n_images": int(len(z))}
+
+
+def learned_features(trials: pd.DataFrame, model, readout: LatentReadout, *, seed: int,
+                     n_jobs: int = 1) -> pd.DataFrame:
+    """The trials as a camera-only robot sees them: ice and angle from each trial's image.
+
+    Every row's on-board image is rendered (:func:`attainment_lite.images.images_for_features`,
+    pose jitter and noise from ``seed``), encoded by ``model`` and read out by
+    ``readout``.  The result is ``trials`` with ``ice`` and ``angle_deg`` replaced
+    by the learned values and the true ones kept as ``ice_true`` and
+    ``angle_deg_true``.
+    """
+    from .images import images_for_features
+    from .vae import encode
+
+    images, _ = images_for_features(trials[["ice", "angle_deg"]], seed, n_jobs=n_jobs)
+    seen = readout.transform(encode(model, images))
+    out = trials.copy()
+    out["ice_true"] = trials["ice"]
+    out["angle_deg_true"] = trials["angle_deg"]
+    out["ice"] = seen["ice"].to_numpy()
+    out["angle_deg"] = seen["angle_deg"].to_numpy()
+    return out
+
+
+def region_cost(model_true, model_learned, test_true: pd.DataFrame, test_learned: pd.DataFrame, *,
+                eta: float = 0.8) -> pd.DataFrame:
+    """Score a region fitted on true features against one fitted on learned features.
+
+    Both models are asked about the same held-out trials, each in its own features
+    (``test_true`` and ``test_learned`` hold the same rows, in order, with the
+    outcome column ``success``).  Reported per model: log-loss, Brier score,
+    accuracy of p̂ ≥ 0.5 against the outcome, and the share of trials inside the
+    region (p̂ ≥ η); and for the learned model its agreement with the true-feature
+    region (the share of trials both regions classify alike) and the two
+    regions' intersection over union.
+    """
+    from .regions import brier_score, log_loss
+
+    if len(test_true) != len(test_learned) or not (test_true.index == test_learned.index).all():
+        raise ValueError("test_true and test_learned must hold the same trials in the same order")
+    y = test_true["success"].to_numpy().astype(int)
+    p_true = model_true.predict_success(test_true)
+    p_learned = model_learned.predict_success(test_learned)
+    in_true, in_learned = p_true >= eta, p_learned >= eta
+    rows = []
+    for name, p, inside in (("true features", p_true, in_true), ("learned features", p_learned, in_learned)):
+        rows.append({"features": name, "log_loss": log_loss(y, p), "brier": brier_score(y, p),
+                     "accuracy": float(((p >= 0.5) == y).mean()), "share_in_region": float(inside.mean())})
+    union = (in_true | in_learned).sum()
+    rows[1]["region_agreement"] = float((in_true == in_learned).mean())
+    rows[1]["region_iou"] = float((in_true & in_learned).sum() / union) if union else 1.0
+    rows[0]["region_agreement"] = 1.0
+    rows[0]["region_iou"] = 1.0
+    return pd.DataFrame(rows).set_index("features")
