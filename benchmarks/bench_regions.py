@@ -13,6 +13,9 @@ Rows (``n``, ``method``, ``data``, ``fit_s``, ``predict_s``, ``log_loss``, ``bri
   threshold that rises with the angle, falls with the angle and with ice; Ki, Kd
   inert), inputs uniform over the design ranges, seeded. Held-out metrics on 20 000
   fresh synthetic points; ``oracle_log_loss`` is the log-loss of the true σ(2 g).
+  Each is fitted in a fresh process: ``fit_mem_mb`` is the growth of its peak resident
+  memory during ``fit`` (linear in n when no n × n matrix is formed: one at
+  n = 10^5 would need 80 GB).
 * ``predict_1e6``: p̂ of the 400-trial Bernoulli model at 10^6 points.
 """
 
@@ -80,6 +83,23 @@ def _sklearn_row(X, y, X_test, y_test, grid) -> dict:
             "predict_s": round(predict_s, 3), **_metrics(y_test, p)}
 
 
+def _large_row(n: int, seed: int) -> dict:
+    """A large synthetic fit, run in its own process so its peak memory is its own."""
+    import resource
+
+    Xt, yt, pt = synthetic_trials(20_000, seed=1)
+    X, y, _ = synthetic_trials(n, seed=seed)
+    with open("/proc/self/statm") as f:
+        rss_before_mb = int(f.read().split()[1]) * resource.getpagesize() / 2**20
+    model = PerformanceModel().fit(X, y)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
+    row = _row(n, "bernoulli", "synthetic", model, Xt, yt, _slice_points())
+    row["oracle_log_loss"] = round(regions.log_loss(yt, pt), 4)
+    row["n_iter"] = model.n_iter_
+    row["fit_mem_mb"] = round(max(peak_mb - rss_before_mb, 0.0), 1)
+    return row
+
+
 def run() -> list[dict]:
     s400 = load_dataset("sweep400")
     s2000 = load_dataset("sweep2000")
@@ -105,15 +125,13 @@ def run() -> list[dict]:
     rows.append(_row(2048, "gaussian", "sweep2000", PerformanceModel("gaussian").fit(X, y), Xt, yt, grid))
     rows[-2]["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
 
-    # Large n: synthetic outcomes (see the module docstring), sparse variational path.
-    Xt, yt, pt = synthetic_trials(20_000, seed=1)
-    for n, seed in ((10_000, 10), (100_000, 11)):
-        X, y, _ = synthetic_trials(n, seed=seed)
-        model = PerformanceModel().fit(X, y)
-        row = _row(n, "bernoulli", "synthetic", model, Xt, yt, grid)
-        row["oracle_log_loss"] = round(regions.log_loss(yt, pt), 4)
-        row["n_iter"] = model.n_iter_
-        rows.append(row)
+    # Large n: synthetic outcomes (see the module docstring), sparse variational path,
+    # each in a fresh process for its memory figure.
+    import multiprocessing as mp
+
+    with mp.get_context("spawn").Pool(1, maxtasksperchild=1) as pool:
+        for n, seed in ((10_000, 10), (100_000, 11)):
+            rows.append(pool.apply(_large_row, (n, seed)))
 
     # 10^6 predictions with the paper-size model.
     big = synthetic_trials(1_000_000, seed=2)[0]

@@ -197,6 +197,16 @@ def test_sparse_path_uses_minibatches_and_predicts_held_out(sweep2000, sweep400)
     assert model.score(sweep400[list(FEATURES)], sweep400["success"]) >= 0.85
 
 
+def test_between_laplace_and_sparse_sizes_the_full_batch_variational_path_is_taken(sweep2000, sweep400):
+    d = sweep2000.iloc[:1200]  # LAPLACE_MAX_N < 1200 <= EXACT_MAX_N
+    model = PerformanceModel(n_iter=60, seed=0).fit(d[list(FEATURES)], d["success"])
+    assert regions.LAPLACE_MAX_N < len(d) <= regions.EXACT_MAX_N
+    assert model.method_ == "variational"
+    assert model.inducing_points_.shape == (512, 5) and len(model.loss_curve_) == 60
+    # a short run (60 of the default 400 steps) still predicts the other design well
+    assert model.score(sweep400[list(FEATURES)], sweep400["success"]) >= 0.85
+
+
 def test_shuffled_labels_do_not_beat_constant(sweep400, sweep2000):
     # Negative control: with the labels permuted there is nothing to learn.
     y = np.random.default_rng(0).permutation(sweep400["success"].to_numpy())
