@@ -55,9 +55,7 @@ class BetaVAE(nn.Module):
     dropout_layers : {"all", "ends"}, default "all"
         Where the dropout sits: after every hidden convolutional layer, or only
         after the encoder's last and the decoder's first (next to the latent code).
-        Element-wise dropout of 0.5 on all nine hidden layers drowns small image
-        details (the ice sheet covers 1.5–4 % of the pixels) in noise; "ends"
-        regularises the code as strongly and leaves the pixels' path clear.
+        The paper's layout is "all"; "ends" is the lighter variant for comparison.
     recon : {"bernoulli", "gaussian"}, default "bernoulli"
         Reconstruction likelihood on [0, 1] pixels: Bernoulli (binary cross-entropy
         on logits) or unit-variance Gaussian (half the squared error).  Both are
@@ -458,16 +456,16 @@ def _entropy_nats(y: np.ndarray) -> float:
 
 
 def mutual_information_matrix(z, factors: pd.DataFrame, *, seed: int = 0, normalise: bool = True,
-                              max_samples: int = 4000, n_neighbors: int = 3) -> pd.DataFrame:
+                              max_samples: int = 4000, n_neighbors: int = 3, n_bins: int = 20) -> pd.DataFrame:
     """Mutual information between each latent (rows) and each factor (columns).
 
-    Estimated by k-nearest-neighbour estimators (``sklearn.feature_selection``):
-    ``mutual_info_classif`` for a discrete factor (integer, bool, or ≤ 10 whole-number
-    values, e.g. ``ice``) and ``mutual_info_regression`` for a continuous one.  With
-    ``normalise=True`` the values lie in [0, 1]: a discrete factor's MI is divided by
-    its entropy (as in MIG); a continuous factor has no finite entropy to divide by,
-    so its MI is mapped by ``1 − exp(−2 I)`` (Linfoot's informational coefficient,
-    squared: the ρ² a Gaussian pair with that MI would have).
+    As in the MIG score (Chen et al. 2018), each factor is discrete: a continuous
+    factor (e.g. ``angle_deg``) is cut into ``n_bins`` equal-count bins, a discrete
+    one (integer, bool, or ≤ 10 whole-number values, e.g. ``ice``) is kept.  The MI
+    of each latent's posterior mean with it is estimated by nearest neighbours
+    (``sklearn.feature_selection.mutual_info_classif``) and, with
+    ``normalise=True``, divided by the factor's entropy, so it lies in [0, 1]:
+    1 means the latent determines the factor (to the bin).
 
     Parameters
     ----------
@@ -479,13 +477,18 @@ def mutual_information_matrix(z, factors: pd.DataFrame, *, seed: int = 0, normal
         Seeds the subsample and the estimators' jitter.
     max_samples : int
         Subsample of images used (the estimators are O(n log n) per latent).
+    n_bins : int
+        Bins of a continuous factor (20 bins of 1.5° for the angle); fewer when
+        there are too few images for 4 (n_neighbors + 1) a bin.
     """
-    from sklearn.feature_selection import mutual_info_classif, mutual_info_regression
+    from sklearn.feature_selection import mutual_info_classif
 
     z = _check_z(z)
     if not isinstance(factors, pd.DataFrame) or len(factors) != len(z):
         raise ValueError(f"factors must be a DataFrame with one row per image ({len(z)}); "
                          f"got {type(factors).__name__} of length {len(factors)}")
+    if isinstance(n_bins, bool) or not isinstance(n_bins, (int, np.integer)) or n_bins < 2:
+        raise ValueError(f"n_bins must be an integer >= 2; got {n_bins!r}")
     idx = np.arange(len(z))
     if len(z) > max_samples:
         idx = np.sort(np.random.default_rng(seed).choice(len(z), max_samples, replace=False))
@@ -497,20 +500,20 @@ def mutual_information_matrix(z, factors: pd.DataFrame, *, seed: int = 0, normal
         y = factors[col].to_numpy()[idx]
         if not np.all(np.isfinite(y.astype(float))):
             raise ValueError(f"factor {col!r} must be finite")
-        mi = np.zeros(z.shape[1])
         if _is_discrete(y):
-            if active.any() and len(np.unique(y)) > 1:
-                mi[active] = mutual_info_classif(zs[:, active], y.astype(int), discrete_features=False,
-                                                 n_neighbors=n_neighbors, random_state=seed)
-            if normalise:
-                h = _entropy_nats(y)
-                mi = mi / h if h > 0 else mi * 0.0
+            labels = y.astype(int)
         else:
-            if active.any() and np.std(y) > 0:
-                mi[active] = mutual_info_regression(zs[:, active], y.astype(float), discrete_features=False,
-                                                    n_neighbors=n_neighbors, random_state=seed)
-            if normalise:
-                mi = 1.0 - np.exp(-2.0 * mi)
+            # at least 4 (n_neighbors + 1) images a bin, or the estimator has no neighbours to count
+            bins = max(2, min(int(n_bins), len(y) // (4 * (n_neighbors + 1))))
+            edges = np.quantile(y.astype(float), np.linspace(0, 1, bins + 1)[1:-1])
+            labels = np.searchsorted(edges, y.astype(float), side="right")
+        mi = np.zeros(z.shape[1])
+        if active.any() and len(np.unique(labels)) > 1:
+            mi[active] = mutual_info_classif(zs[:, active], labels, discrete_features=False,
+                                             n_neighbors=n_neighbors, random_state=seed)
+        if normalise:
+            h = _entropy_nats(labels)
+            mi = np.clip(mi / h, 0.0, 1.0) if h > 0 else mi * 0.0
         out[col] = np.clip(mi, 0.0, None)
     df = pd.DataFrame(out, index=pd.RangeIndex(z.shape[1], name="latent"))
     df.columns.name = "factor"
