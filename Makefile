@@ -9,7 +9,7 @@ MATHJAX := _vendor/mathjax
 # Committed data sets (data/<name>.parquet + .provenance.json), see attainment_lite/datasets.py.
 DATASETS := sweep400 sweep2000 slices effects
 
-.PHONY: all venv book test bench vendor browser clean data
+.PHONY: all venv book test bench vendor browser clean data model
 
 all: test
 
@@ -53,6 +53,11 @@ data: venv
 	$(BIN)/python -m attainment_lite.cli data $(DATASETS)
 data-%: venv
 	$(BIN)/python -m attainment_lite.cli data $*
+
+# Retrain the committed Beta-VAE (data/vae.pt + sidecar) by attainment_lite.pretrained.RECIPE;
+# about an hour on one CPU thread, rendering its 8000 images first.
+model: venv
+	$(BIN)/python -m attainment_lite.cli model
 
 clean:
 	rm -rf _build

@@ -4,6 +4,7 @@
     attainment-lite sweep --design sobol --n 400 --seed 0 --out trials.parquet [--store DIR]
                           [--n-jobs 2 | --scheduler tcp://host:8786]
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
+    attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
 """
 
 from __future__ import annotations
@@ -53,6 +54,14 @@ def _data(args) -> int:
     return 0
 
 
+def _model(args) -> int:
+    from .pretrained import train_pretrained
+
+    path = train_pretrained(args.out)
+    print(f"Beta-VAE -> {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="attainment-lite", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -80,6 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("names", nargs="*", help="data sets (default: all)")
     d.add_argument("--n-jobs", type=int, default=2)
     d.set_defaults(func=_data)
+
+    m = sub.add_parser("model", help="retrain the committed Beta-VAE by its recipe (about an hour on a CPU)")
+    m.add_argument("--out", default=None, help="checkpoint to write (default: data/vae.pt)")
+    m.set_defaults(func=_model)
     return parser
 
 

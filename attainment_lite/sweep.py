@@ -967,6 +967,15 @@ def _pybullet_version() -> str | None:
         return None
 
 
+def _n_rows(path: Path) -> int | None:
+    """Rows of a Parquet file; ``None`` for other files (a model checkpoint has no rows)."""
+    if path.suffix != ".parquet":
+        return None
+    import pyarrow.parquet as pq
+
+    return int(pq.read_metadata(path).num_rows)
+
+
 def write_provenance(
     parquet_path: str | os.PathLike,
     *,
@@ -992,7 +1001,7 @@ def write_provenance(
     -------
     pathlib.Path
         The sidecar's path. It holds the generator, arguments, seed, the
-        package, PyBullet and Python versions, the row count, the UTC time
+        package, PyBullet and Python versions, the row count (Parquet files), the UTC time
         and the file's SHA-256.
     """
     path = Path(parquet_path)
@@ -1004,8 +1013,6 @@ def write_provenance(
         raise TypeError(f"arguments must be a mapping; got {type(arguments).__name__}")
     if seed is not None:
         seed = check_seed(seed)
-    import pyarrow.parquet as pq
-
     record = {
         "file": path.name,
         "generator": generator,
@@ -1015,7 +1022,7 @@ def write_provenance(
         "package_version": __version__,
         "pybullet_version": _pybullet_version(),
         "python_version": platform.python_version(),
-        "n_rows": int(pq.read_metadata(path).num_rows),
+        "n_rows": _n_rows(path),
         "created_utc": _utc_now(),
         "sha256": _sha256_file(path),
     }
@@ -1055,9 +1062,7 @@ def verify_provenance(parquet_path: str | os.PathLike) -> dict:
             f"{str(record.get('sha256'))[:12]}...; the file changed after it was made "
             f"(regenerate with {record.get('generator')!r})"
         )
-    import pyarrow.parquet as pq
-
-    n = int(pq.read_metadata(path).num_rows)
+    n = _n_rows(path)
     if record.get("n_rows") != n:
         raise ValueError(f"{path.name} has {n} rows, its provenance records {record.get('n_rows')}")
     return record

@@ -1,0 +1,125 @@
+"""The committed Beta-VAE: its recipe, retraining it (``make model``), loading it checked.
+
+Training the paper's Beta-VAE takes most of an hour on two CPU cores, too long for a
+chapter run in class or in CI, so one trained model is committed as
+``data/vae.pt`` (weights, about 2 MB) with a provenance sidecar
+``data/vae.pt.provenance.json`` that records the recipe below, the versions, the
+latent choice made on held-out images, the held-out scores and the file's SHA-256.
+:func:`train_pretrained` regenerates it from :data:`RECIPE`; :func:`load_pretrained`
+refuses a file whose hash does not match its sidecar.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+__all__ = ["RECIPE", "MODEL_PATH", "CACHE_DIR", "train_pretrained", "load_pretrained", "training_images",
+           "heldout_images"]
+
+#: Where the committed model lives.
+MODEL_PATH = Path(__file__).resolve().parents[1] / "data" / "vae.pt"
+#: Cache of rendered image sets (regenerable, git-ignored).
+CACHE_DIR = MODEL_PATH.parent / "cache"
+
+#: How the committed model is made.  Architecture, β and dropout are the paper's;
+#: the KL warm-up is ours (without it no latent carries ice, see book/features.md).
+RECIPE: dict = {
+    "n_images": 8000,         # images of load_or_make_images(n_images, image_seed)
+    "image_seed": 0,
+    "n_train": 6000,          # the first n_train train the model, the rest choose its latents
+    "latent_dim": 32,
+    "beta": 20.0,
+    "dropout": 0.5,
+    "dropout_layers": "all",  # 0.5 after every hidden layer, as in the paper
+    "beta_warmup_epochs": 10,
+    "epochs": 60,
+    "batch_size": 64,
+    "lr": 1e-3,
+    "seed": 0,
+    "threads": 1,             # one thread: the run is reproducible on one machine
+}
+
+
+def training_images(cache_dir: str | os.PathLike = CACHE_DIR, n_jobs: int = 2):
+    """The recipe's image set (images, factors), rendered once and cached."""
+    from .images import load_or_make_images
+
+    return load_or_make_images(RECIPE["n_images"], RECIPE["image_seed"], cache_dir, n_jobs=n_jobs)
+
+
+def heldout_images(n: int, seed: int = 1, cache_dir: str | os.PathLike = CACHE_DIR, n_jobs: int = 1):
+    """Fresh images (another seed than training) for scoring a model: (images, factors)."""
+    from .images import load_or_make_images
+
+    if seed == RECIPE["image_seed"]:
+        raise ValueError(f"seed must differ from the training images' seed {RECIPE['image_seed']}")
+    return load_or_make_images(n, seed, cache_dir, n_jobs=n_jobs)
+
+
+def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | None = None,
+                     cache_dir: str | os.PathLike = CACHE_DIR, progress: bool = True) -> Path:
+    """Train a Beta-VAE by ``recipe`` (default :data:`RECIPE`) and write it with its sidecar.
+
+    After training, the latents are chosen automatically on the recipe's held-out
+    images (:func:`attainment_lite.vae.choose_latents`), and the chosen ice and
+    angle latents are scored there; choice and scores go into the checkpoint's
+    ``meta`` and the sidecar.
+    """
+    import torch
+
+    from . import vae
+    from .features import LatentReadout
+
+    path = MODEL_PATH if path is None else path
+    from .sweep import write_provenance
+
+    r = dict(RECIPE if recipe is None else recipe)
+    unknown = set(r) - set(RECIPE)
+    if unknown:
+        raise ValueError(f"recipe has unknown key(s) {sorted(unknown)}; known: {sorted(RECIPE)}")
+    r = {**RECIPE, **r}
+    torch.set_num_threads(int(r["threads"]))
+    from .images import load_or_make_images
+
+    images, factors = load_or_make_images(int(r["n_images"]), int(r["image_seed"]), cache_dir, n_jobs=2)
+    n_train = int(r["n_train"])
+    t0 = time.perf_counter()
+    model, history = vae.train_vae(images[:n_train], epochs=int(r["epochs"]), batch_size=int(r["batch_size"]),
+                                   lr=float(r["lr"]), seed=int(r["seed"]), latent_dim=int(r["latent_dim"]),
+                                   beta=float(r["beta"]), dropout=float(r["dropout"]),
+                                   dropout_layers=r["dropout_layers"],
+                                   beta_warmup_epochs=int(r["beta_warmup_epochs"]), progress=progress)
+    train_s = time.perf_counter() - t0
+    held_images, held = images[n_train:], factors.iloc[n_train:].reset_index(drop=True)
+    z, logvar = vae.encode(model, held_images, return_logvar=True)
+    mi = vae.mutual_information_matrix(z, held[["ice", "angle_deg"]], seed=0)
+    choice = vae.choose_latents(z, held[["ice", "angle_deg"]], mi=mi)
+    scores: dict = {}
+    if choice["ice"] is not None and choice["angle_deg"] is not None:
+        half = len(z) // 2  # fit the read-out on one half of the held-out images, score on the other
+        readout = LatentReadout(choice["ice"], choice["angle_deg"]).fit(z[:half], held.iloc[:half])
+        scores = readout.score(z[half:], held.iloc[half:])
+    meta = {"recipe": r, "choice": choice, "heldout_scores": scores,
+            "collapsed_latents": vae.collapsed_latents(z, logvar=logvar).tolist(),
+            "mi": {c: mi[c].round(4).tolist() for c in mi.columns},
+            "train_seconds": train_s, "train_images_per_s": len(history) * n_train / train_s,
+            "history": history.to_dict(orient="list")}
+    path = vae.save_checkpoint(model, path, meta=meta)
+    write_provenance(path, generator="attainment_lite.pretrained.train_pretrained / make model",
+                     arguments={"recipe": r, "choice": choice, "heldout_scores": scores},
+                     seed=int(r["seed"]))
+    return path
+
+
+def load_pretrained(path: str | os.PathLike = MODEL_PATH):
+    """The committed model (eval mode, CPU) and its meta, after checking its sidecar's SHA-256."""
+    from . import vae
+    from .sweep import verify_provenance
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing; retrain it with `make model`")
+    verify_provenance(path)
+    return vae.load_checkpoint(path)
