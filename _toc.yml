@@ -4,4 +4,5 @@ format: jb-book
 root: book/intro
 chapters:
   - file: book/simulation
+  - file: book/features
   - file: book/regions

@@ -597,9 +597,9 @@ def onboard_camera_pose(angle_deg: float, config: WorldConfig = WorldConfig(), *
     ``distance_before_ramp_m`` before the ramp's foot, looking straight up the ramp,
     pitched 15° down, with a 55° field of view.  From there the ramp's outline, its
     top edge at every angle and the ice tile are in view, as in the paper's on-board
-    images; the ice sheet covers 6–11 % of a 64 × 64 image (from a bumper-height
-    camera, 0.4 m up, it would cover 1.5–4 %, too little for a Beta-VAE with
-    β = 20 to spend a latent on).
+    images; the ice sheet covers 6–11 % of a 64 × 64 image.  (From a bumper-height
+    camera, 0.4 m up, it covers 1.5–4 %; in our runs the Beta-VAE with β = 20 then
+    kept no latent for it.)
 
     Returns
     -------
