@@ -34,9 +34,10 @@ $(MATHJAX)/tex-chtml.js:
 browser:
 	@command -v chromium >/dev/null || { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; }
 
-# The whole book, every chapter executed at full size; fails on any cell error or warning.
+# The whole book, every chapter executed at full size (--all: also the chapters whose source
+# is unchanged, since the package they run may have changed); fails on any cell error or warning.
 book: venv vendor
-	$(BIN)/jupyter-book build . --builder html -W -n --keep-going
+	$(BIN)/jupyter-book build . --all --builder html -W -n --keep-going
 	@test -f _build/html/index.html && echo "book: _build/html/index.html"
 
 # Unit tests, then every chapter of _toc.yml via papermill at CI sizes, then the
