@@ -83,16 +83,28 @@ def _sklearn_row(X, y, X_test, y_test, grid) -> dict:
             "predict_s": round(predict_s, 3), **_metrics(y_test, p)}
 
 
+def _status_mb(field: str) -> float:
+    """A memory field of /proc/self/status (VmRSS: resident now, VmHWM: its peak), in MB."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) / 1024  # kB
+    raise RuntimeError(f"/proc/self/status has no {field}")
+
+
 def _large_row(n: int, seed: int) -> dict:
-    """A large synthetic fit, run in its own process so its peak memory is its own."""
-    import resource
+    """A large synthetic fit, run in its own process so its peak memory is its own.
+
+    (VmHWM, not getrusage's ru_maxrss: Linux carries ru_maxrss across the exec that
+    starts a spawned process, so it would report the parent's size.)
+    """
+    import torch  # noqa: F401 - imported before the baseline, so the fit's growth is the fit's
 
     Xt, yt, pt = synthetic_trials(20_000, seed=1)
     X, y, _ = synthetic_trials(n, seed=seed)
-    with open("/proc/self/statm") as f:
-        rss_before_mb = int(f.read().split()[1]) * resource.getpagesize() / 2**20
+    rss_before_mb = _status_mb("VmRSS")
     model = PerformanceModel().fit(X, y)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
+    peak_mb = _status_mb("VmHWM")
     row = _row(n, "bernoulli", "synthetic", model, Xt, yt, _slice_points())
     row["oracle_log_loss"] = round(regions.log_loss(yt, pt), 4)
     row["n_iter"] = model.n_iter_
