@@ -71,18 +71,16 @@ def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | No
 
     from . import vae
     from .features import LatentReadout
-
-    path = MODEL_PATH if path is None else path
+    from .images import load_or_make_images
     from .sweep import write_provenance
 
+    path = MODEL_PATH if path is None else path
     r = dict(RECIPE if recipe is None else recipe)
     unknown = set(r) - set(RECIPE)
     if unknown:
         raise ValueError(f"recipe has unknown key(s) {sorted(unknown)}; known: {sorted(RECIPE)}")
     r = {**RECIPE, **r}
     torch.set_num_threads(int(r["threads"]))
-    from .images import load_or_make_images
-
     images, factors = load_or_make_images(int(r["n_images"]), int(r["image_seed"]), cache_dir, n_jobs=2)
     n_train = int(r["n_train"])
     t0 = time.perf_counter()
