@@ -23,8 +23,8 @@ MODEL_PATH = Path(__file__).resolve().parents[1] / "data" / "vae.pt"
 #: Cache of rendered image sets (regenerable, git-ignored).
 CACHE_DIR = MODEL_PATH.parent / "cache"
 
-#: How the committed model is made.  Architecture, β and dropout are the paper's;
-#: the KL warm-up is ours (without it no latent carries ice, see book/features.md).
+#: How the committed model is made: the paper's architecture, β and dropout, trained at
+#: β throughout, on the images of the mast camera (see book/features.md).
 RECIPE: dict = {
     "n_images": 8000,         # images of load_or_make_images(n_images, image_seed)
     "image_seed": 0,
@@ -33,7 +33,7 @@ RECIPE: dict = {
     "beta": 20.0,
     "dropout": 0.5,
     "dropout_layers": "all",  # 0.5 after every hidden layer, as in the paper
-    "beta_warmup_epochs": 10,
+    "beta_warmup_epochs": 0,  # the paper trains at β throughout
     "epochs": 60,
     "batch_size": 64,
     "lr": 1e-3,
