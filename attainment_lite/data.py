@@ -240,6 +240,7 @@ def _numeric_values(s: pd.Series, name: str, *, allow_bool: bool) -> np.ndarray:
     # object, string, categorical ...: inspect each element.
     values = s.to_numpy(dtype=object)
     out = np.empty(len(values), dtype=object)
+    from_float = np.zeros(len(values), dtype=bool)
     all_int = True
     for pos, v in enumerate(values):
         if _is_missing(v):
@@ -253,9 +254,18 @@ def _numeric_values(s: pd.Series, name: str, *, allow_bool: bool) -> np.ndarray:
             out[pos] = int(v)
         elif isinstance(v, numbers.Real):
             out[pos] = float(v)
-            all_int = False
+            from_float[pos] = True
         else:
             raise _bad(name, "be a number", s.index[pos], v)
+    if from_float.any():
+        floats = out[from_float].astype("float64")
+        # whole floats below 2**53 are exact integers: keep the column int64 so that the
+        # integers beside them are not rounded through float
+        if not (np.isfinite(floats).all() and (floats == np.floor(floats)).all()
+                and (np.abs(floats) < 2.0**53).all()):
+            all_int = False
+        else:
+            out[from_float] = floats.astype("int64")
     if all_int and len(out):
         big = [i for i, v in enumerate(out) if not -(2**63) <= v < 2**63]
         if big:
@@ -315,8 +325,12 @@ def _validate_int(s: pd.Series, name: str, spec: ColumnSpec) -> pd.Series:
         if frac.any():
             pos = int(np.argmax(frac))
             raise _bad(name, "be a whole number", s.index[pos], arr[pos])
-        if (np.abs(arr) >= 2.0**53).any():  # a float this large no longer holds the exact integer
-            pos = int(np.argmax(np.abs(arr) >= 2.0**53))
+        large = np.abs(arr) >= 2.0**53  # a float this large no longer holds the exact integer
+        if s.dtype == object:  # name a float cell, not an exact integer beside it
+            large &= np.array([isinstance(v, float) or (isinstance(v, numbers.Real)
+                               and not isinstance(v, numbers.Integral)) for v in s.to_numpy(dtype=object)])
+        if large.any():
+            pos = int(np.argmax(large))
             raise _bad(name, "be stored as an integer (float loses digits above 2**53)",
                        s.index[pos], arr[pos])
         arr = arr.astype("int64")

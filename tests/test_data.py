@@ -22,7 +22,9 @@ from attainment_lite.data import (
     validate_trials,
 )
 
-HYPOTHESIS = settings(max_examples=60, deadline=None,
+# Derandomised: CI sees the same 60 examples on every run (a random search once found a
+# real bug here, now a regression test; explore more with --hypothesis-seed or more examples).
+HYPOTHESIS = settings(max_examples=60, deadline=None, derandomize=True,
                       suppress_health_check=[HealthCheck.function_scoped_fixture,
                                              HealthCheck.too_slow])
 
@@ -178,6 +180,17 @@ def test_out_of_range_angle_message_names_column_row_value_and_range():
     with pytest.raises(ValueError) as info:
         validate_trials(_table(angle_deg=(17, 42.0)))
     assert str(info.value).startswith("angle_deg must lie in [0, 30]; row 17 has 42.0 (degrees")
+
+
+def test_a_huge_float_among_large_integer_seeds_is_named_not_the_integers():
+    # found by hypothesis: the integers beside the float must not be blamed, nor rounded
+    df = _table(seed=(5, 2.0**70))
+    df.loc[2, "seed"] = 2**60 + 1  # an exact integer above 2**53
+    with pytest.raises(ValueError) as info:
+        validate_trials(df)
+    assert "row 5 has 1.1805916207174113e+21" in str(info.value), str(info.value)
+    df.loc[5, "seed"] = 7.0  # a whole float: accepted, and the big integer kept exactly
+    assert validate_trials(df)["seed"].tolist()[2] == 2**60 + 1
 
 
 @pytest.mark.parametrize("changes, message", [
