@@ -211,32 +211,34 @@ def _is_missing(v) -> bool:
     return isinstance(v, (float, np.floating)) and math.isnan(v)
 
 
-def _numeric_values(s: pd.Series, name: str, *, allow_bool: bool) -> np.ndarray:
-    """Return the column as a float64 or int64 array, refusing non-numbers.
+def _numeric_values(s: pd.Series, name: str, *, allow_bool: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Return the column as a float64 or int64 array, refusing non-numbers, and which
+    cells held a float (every cell of a float column).
 
     Integer inputs stay int64 so that large seeds are not rounded through float.
     Missing values become NaN (which forces float64).
     """
     dtype = s.dtype
+    none = np.zeros(len(s), dtype=bool)
     if pd.api.types.is_bool_dtype(dtype):
         if not allow_bool:
             label = s.index[0]
             raise _bad(name, "be a number, not a boolean", label, s.iloc[0])
         if s.isna().any():
-            return s.astype("float64").to_numpy()
-        return s.to_numpy(dtype="int64")
+            return s.astype("float64").to_numpy(), none
+        return s.to_numpy(dtype="int64"), none
     if pd.api.types.is_integer_dtype(dtype):
         if s.isna().any():
-            return s.astype("float64").to_numpy()
+            return s.astype("float64").to_numpy(), none
         if pd.api.types.is_unsigned_integer_dtype(dtype):
             arr = s.to_numpy()
             too_big = arr > np.iinfo(np.int64).max
             if too_big.any():
                 pos = int(np.argmax(too_big))
                 raise _bad(name, "fit in a signed 64-bit integer", s.index[pos], arr[pos])
-        return s.to_numpy(dtype="int64")
+        return s.to_numpy(dtype="int64"), none
     if pd.api.types.is_float_dtype(dtype):
-        return s.to_numpy(dtype="float64", na_value=np.nan)
+        return s.to_numpy(dtype="float64", na_value=np.nan), np.ones(len(s), dtype=bool)
     # object, string, categorical ...: inspect each element.
     values = s.to_numpy(dtype=object)
     out = np.empty(len(values), dtype=object)
@@ -270,8 +272,8 @@ def _numeric_values(s: pd.Series, name: str, *, allow_bool: bool) -> np.ndarray:
         big = [i for i, v in enumerate(out) if not -(2**63) <= v < 2**63]
         if big:
             raise _bad(name, "fit in a signed 64-bit integer", s.index[big[0]], out[big[0]])
-        return out.astype("int64")
-    return out.astype("float64")
+        return out.astype("int64"), from_float
+    return out.astype("float64"), from_float
 
 
 def _check_missing(arr: np.ndarray, s: pd.Series, name: str, spec: ColumnSpec) -> None:
@@ -302,14 +304,14 @@ def _check_range(arr: np.ndarray, s: pd.Series, name: str, spec: ColumnSpec) -> 
 
 
 def _validate_float(s: pd.Series, name: str, spec: ColumnSpec) -> pd.Series:
-    arr = _numeric_values(s, name, allow_bool=False).astype("float64")
+    arr = _numeric_values(s, name, allow_bool=False)[0].astype("float64")
     _check_missing(arr, s, name, spec)
     _check_range(arr, s, name, spec)
     return pd.Series(arr, index=s.index, name=name, dtype="float64")
 
 
 def _validate_int(s: pd.Series, name: str, spec: ColumnSpec) -> pd.Series:
-    arr = _numeric_values(s, name, allow_bool=name in _BOOL_LIKE_INT_COLUMNS)
+    arr, from_float = _numeric_values(s, name, allow_bool=name in _BOOL_LIKE_INT_COLUMNS)
     _check_missing(arr, s, name, spec)
     if name == "ice":
         expected = "be 0 or 1 (ice patch absent or present)"
@@ -325,10 +327,9 @@ def _validate_int(s: pd.Series, name: str, spec: ColumnSpec) -> pd.Series:
         if frac.any():
             pos = int(np.argmax(frac))
             raise _bad(name, "be a whole number", s.index[pos], arr[pos])
-        large = np.abs(arr) >= 2.0**53  # a float this large no longer holds the exact integer
-        if s.dtype == object:  # name a float cell, not an exact integer beside it
-            large &= np.array([isinstance(v, float) or (isinstance(v, numbers.Real)
-                               and not isinstance(v, numbers.Integral)) for v in s.to_numpy(dtype=object)])
+        # a float this large no longer holds the exact integer; name a float cell, not an
+        # exact integer beside it
+        large = (np.abs(arr) >= 2.0**53) & from_float
         if large.any():
             pos = int(np.argmax(large))
             raise _bad(name, "be stored as an integer (float loses digits above 2**53)",
