@@ -16,9 +16,28 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["LatentReadout", "learned_features", "region_cost"]
+__all__ = ["LatentReadout", "readout_on_halves", "learned_features", "region_cost"]
 
 _ANGLE_RANGE = (0.0, 30.0)
+
+
+def ice_classifier():
+    """The read-out of ice from its latent: a (nearly unregularised) logistic threshold."""
+    from sklearn.linear_model import LogisticRegression
+
+    return LogisticRegression(C=100.0)
+
+
+def angle_regressor(method: str = "isotonic", name: str = "angle_method"):
+    """The read-out of the angle from its latent: monotone (isotonic) or the paper's line."""
+    from sklearn.isotonic import IsotonicRegression
+    from sklearn.linear_model import LinearRegression
+
+    if method == "isotonic":
+        return IsotonicRegression(increasing="auto", out_of_bounds="clip")
+    if method == "linear":
+        return LinearRegression()
+    raise ValueError(f"{name} must be 'isotonic' or 'linear'; got {method!r}")
 
 
 def _latent_index(value, name: str, latent_dim: int | None) -> int:
@@ -60,12 +79,8 @@ class LatentReadout:
 
     def fit(self, z, factors: pd.DataFrame) -> "LatentReadout":
         """Fit both read-outs on latents ``z`` of images whose ``factors`` (ice, angle_deg) are known."""
-        from sklearn.isotonic import IsotonicRegression
-        from sklearn.linear_model import LinearRegression, LogisticRegression
-
         z = self._check_z(z)
-        if self.angle_method not in ("isotonic", "linear"):
-            raise ValueError(f"angle_method must be 'isotonic' or 'linear'; got {self.angle_method!r}")
+        regressor = angle_regressor(self.angle_method)
         if not isinstance(factors, pd.DataFrame) or len(factors) != len(z):
             raise ValueError(f"factors must be a DataFrame with one row per image ({len(z)})")
         missing = [c for c in ("ice", "angle_deg") if c not in factors.columns]
@@ -74,14 +89,8 @@ class LatentReadout:
         ice = factors["ice"].to_numpy()
         if not np.isin(ice, (0, 1)).all() or len(np.unique(ice)) < 2:
             raise ValueError("factors column 'ice' must be 0/1 with both values present")
-        x_ice = z[:, [self.ice_latent]]
-        self.ice_classifier_ = LogisticRegression(C=100.0).fit(x_ice, ice.astype(int))
-        x_angle = z[:, self.angle_latent]
-        angle = factors["angle_deg"].to_numpy(dtype=float)
-        if self.angle_method == "isotonic":
-            self.angle_regressor_ = IsotonicRegression(increasing="auto", out_of_bounds="clip").fit(x_angle, angle)
-        else:
-            self.angle_regressor_ = LinearRegression().fit(x_angle[:, None], angle)
+        self.ice_classifier_ = ice_classifier().fit(z[:, [self.ice_latent]], ice.astype(int))
+        self.angle_regressor_ = regressor.fit(z[:, [self.angle_latent]], factors["angle_deg"].to_numpy(dtype=float))
         return self
 
     def transform(self, z) -> pd.DataFrame:
@@ -90,11 +99,7 @@ class LatentReadout:
             raise RuntimeError("this LatentReadout is not fitted yet; call fit(z, factors) first")
         z = self._check_z(z)
         p_ice = self.ice_classifier_.predict_proba(z[:, [self.ice_latent]])[:, 1]
-        x_angle = z[:, self.angle_latent]
-        if self.angle_method == "isotonic":
-            angle = self.angle_regressor_.predict(x_angle)
-        else:
-            angle = self.angle_regressor_.predict(x_angle[:, None])
+        angle = self.angle_regressor_.predict(z[:, [self.angle_latent]])
         return pd.DataFrame({"ice": p_ice, "angle_deg": np.clip(angle, *_ANGLE_RANGE)})
 
     def score(self, z, factors: pd.DataFrame) -> dict:
@@ -108,6 +113,18 @@ class LatentReadout:
                 "angle_r2": float(r2_score(angle, out["angle_deg"])),
                 "angle_mae_deg": float(mean_absolute_error(angle, out["angle_deg"])),
                 "n_images": int(len(z))}
+
+
+def readout_on_halves(z, factors: pd.DataFrame, choice: dict) -> tuple[LatentReadout, dict]:
+    """Fit a :class:`LatentReadout` of ``choice`` on the first half of the images, score it on the second.
+
+    ``choice`` maps ``"ice"`` and ``"angle_deg"`` to latent indices (as
+    :func:`attainment_lite.vae.choose_latents` returns).  Returns the fitted
+    read-out and its held-out :meth:`LatentReadout.score`.
+    """
+    half = len(z) // 2
+    readout = LatentReadout(choice["ice"], choice["angle_deg"]).fit(z[:half], factors.iloc[:half])
+    return readout, readout.score(z[half:], factors.iloc[half:])
 
 
 def learned_features(trials: pd.DataFrame, model, readout: LatentReadout, *, seed: int,

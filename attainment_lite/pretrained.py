@@ -70,7 +70,7 @@ def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | No
     import torch
 
     from . import vae
-    from .features import LatentReadout
+    from .features import readout_on_halves
     from .images import load_or_make_images
     from .sweep import write_provenance
 
@@ -96,9 +96,7 @@ def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | No
     choice = vae.choose_latents(z, held[["ice", "angle_deg"]], mi=mi)
     scores: dict = {}
     if choice["ice"] is not None and choice["angle_deg"] is not None:
-        half = len(z) // 2  # fit the read-out on one half of the held-out images, score on the other
-        readout = LatentReadout(choice["ice"], choice["angle_deg"]).fit(z[:half], held.iloc[:half])
-        scores = readout.score(z[half:], held.iloc[half:])
+        _, scores = readout_on_halves(z, held, choice)
     meta = {"recipe": r, "choice": choice, "heldout_scores": scores,
             "collapsed_latents": vae.collapsed_latents(z, logvar=logvar).tolist(),
             "mi": {c: mi[c].round(4).tolist() for c in mi.columns},

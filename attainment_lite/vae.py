@@ -583,17 +583,19 @@ def ice_accuracy(z_ice, ice, *, cv: int = 5, seed: int = 0) -> float:
     """Cross-validated accuracy of a logistic threshold on the one ice latent.
 
     Stratified ``cv``-fold; each fold's classifier is fitted on the other folds only,
-    so the number is a held-out accuracy.
+    so the number is a held-out accuracy.  The classifier is the ice read-out of
+    :class:`attainment_lite.features.LatentReadout`.
     """
-    from sklearn.linear_model import LogisticRegression
     from sklearn.model_selection import StratifiedKFold, cross_val_score
+
+    from .features import ice_classifier
 
     x = _one_column(z_ice, "z_ice")
     y = np.asarray(ice).astype(int)
     if len(y) != len(x) or not set(np.unique(y)) <= {0, 1}:
         raise ValueError("ice must be 0/1 with one value per row of z_ice")
     folds = StratifiedKFold(n_splits=cv, shuffle=True, random_state=seed)
-    scores = cross_val_score(LogisticRegression(C=100.0), x[:, None], y, cv=folds, scoring="accuracy")
+    scores = cross_val_score(ice_classifier(), x[:, None], y, cv=folds, scoring="accuracy")
     return float(scores.mean())
 
 
@@ -601,7 +603,8 @@ def angle_fit(z_angle, angle, *, method: str = "isotonic", test_size: float = 0.
     """Held-out fit of the angle from its one latent.
 
     ``method="linear"`` is the paper's linear feature map; ``"isotonic"`` a monotone
-    fit (the latent need not be linear in degrees).  Fitted on a random
+    fit (the latent need not be linear in degrees); both are the angle read-outs of
+    :class:`attainment_lite.features.LatentReadout`.  Fitted on a random
     ``1 − test_size`` share, scored on the rest.
 
     Returns
@@ -609,21 +612,17 @@ def angle_fit(z_angle, angle, *, method: str = "isotonic", test_size: float = 0.
     dict
         ``r2``, ``mae_deg`` on the held-out share, ``method``, ``n_test``.
     """
-    from sklearn.isotonic import IsotonicRegression
-    from sklearn.linear_model import LinearRegression
     from sklearn.metrics import mean_absolute_error, r2_score
     from sklearn.model_selection import train_test_split
+
+    from .features import angle_regressor
 
     x = _one_column(z_angle, "z_angle")
     y = np.asarray(angle, dtype=float)
     if y.shape != x.shape:
         raise ValueError(f"angle must have one value per row of z_angle ({len(x)}); got shape {y.shape}")
-    xtr, xte, ytr, yte = train_test_split(x, y, test_size=test_size, random_state=seed)
-    if method == "linear":
-        pred = LinearRegression().fit(xtr[:, None], ytr).predict(xte[:, None])
-    elif method == "isotonic":
-        pred = IsotonicRegression(increasing="auto", out_of_bounds="clip").fit(xtr, ytr).predict(xte)
-    else:
-        raise ValueError(f"method must be 'linear' or 'isotonic'; got {method!r}")
+    regressor = angle_regressor(method, name="method")
+    xtr, xte, ytr, yte = train_test_split(x[:, None], y, test_size=test_size, random_state=seed)
+    pred = regressor.fit(xtr, ytr).predict(xte)
     return {"r2": float(r2_score(yte, pred)), "mae_deg": float(mean_absolute_error(yte, pred)),
             "method": method, "n_test": int(len(yte))}

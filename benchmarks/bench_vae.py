@@ -7,7 +7,7 @@ import time
 import torch
 
 from attainment_lite import vae
-from attainment_lite.features import LatentReadout
+from attainment_lite.features import readout_on_halves
 from attainment_lite.pretrained import RECIPE, heldout_images, load_pretrained, training_images
 
 
@@ -39,9 +39,7 @@ def run() -> dict:
     if choice["ice"] is None or choice["angle_deg"] is None:
         row.update(ice_accuracy=float("nan"), angle_mae_deg=float("nan"), angle_r2=float("nan"))
         return row
-    half = len(z) // 2
-    scores = LatentReadout(choice["ice"], choice["angle_deg"]).fit(z[:half], factors.iloc[:half]).score(
-        z[half:], factors.iloc[half:])
+    _, scores = readout_on_halves(z, factors, choice)
     row.update(ice_accuracy=round(scores["ice_accuracy"], 4), angle_mae_deg=round(scores["angle_mae_deg"], 3),
                angle_r2=round(scores["angle_r2"], 4))
     return row
