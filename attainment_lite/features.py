@@ -40,14 +40,6 @@ def angle_regressor(method: str = "isotonic", name: str = "angle_method"):
     raise ValueError(f"{name} must be 'isotonic' or 'linear'; got {method!r}")
 
 
-def _latent_index(value, name: str, latent_dim: int | None) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0 \
-            or (latent_dim is not None and value >= latent_dim):
-        bound = f"[0, {latent_dim})" if latent_dim is not None else ">= 0"
-        raise ValueError(f"{name} must be a latent index (integer {bound}); got {value!r}")
-    return int(value)
-
-
 class LatentReadout:
     """Read the chosen latents as features: ``ice`` as P[ice] and ``angle_deg`` in degrees.
 
@@ -73,8 +65,10 @@ class LatentReadout:
         z = np.asarray(z, dtype=float)
         if z.ndim != 2 or not np.isfinite(z).all():
             raise ValueError(f"z must be a finite 2-D array (images, latents); got shape {z.shape}")
+        from .vae import check_latent_index
+
         for name in ("ice_latent", "angle_latent"):
-            _latent_index(getattr(self, name), name, z.shape[1])
+            check_latent_index(getattr(self, name), z.shape[1], name)
         return z
 
     def fit(self, z, factors: pd.DataFrame) -> "LatentReadout":

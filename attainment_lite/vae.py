@@ -28,7 +28,7 @@ from torch.nn import functional as F
 
 __all__ = ["BetaVAE", "train_vae", "encode", "decode", "traverse", "save_checkpoint", "load_checkpoint",
            "collapsed_latents", "mutual_information_matrix", "choose_latents", "by_hand",
-           "ice_accuracy", "angle_fit", "CHECKPOINT_FORMAT", "IMAGE_SIZE"]
+           "check_latent_index", "ice_accuracy", "angle_fit", "CHECKPOINT_FORMAT", "IMAGE_SIZE"]
 
 #: Tag stored in every checkpoint, checked on load.
 CHECKPOINT_FORMAT = "attainment_lite.vae.BetaVAE/1"
@@ -320,10 +320,8 @@ def traverse(model: BetaVAE, image, latent_indices, values) -> np.ndarray:
         varies latent ``latent_indices[i]`` over ``values`` with the others fixed.
     """
     mu = encode(model, image)[0]
-    idx = [int(i) for i in np.atleast_1d(latent_indices)]
-    for i in idx:
-        if not 0 <= i < model.latent_dim:
-            raise ValueError(f"latent index {i} outside [0, {model.latent_dim})")
+    idx = [check_latent_index(i, model.latent_dim, "each of latent_indices")
+           for i in np.atleast_1d(latent_indices)]
     vals = np.asarray(values, dtype=float).ravel()
     zs = np.repeat(mu[None, None, :], len(idx) * len(vals), axis=0).reshape(len(idx), len(vals), -1).copy()
     for r, i in enumerate(idx):
@@ -553,6 +551,13 @@ def choose_latents(z, factors: pd.DataFrame, *, min_gap: float = 0.1, min_mi: fl
     return choice
 
 
+def check_latent_index(value, latent_dim: int, name: str) -> int:
+    """``value`` as a latent index (an integer in [0, latent_dim)), or a ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value < latent_dim:
+        raise ValueError(f"{name} must be a latent index, an integer in [0, {latent_dim}); got {value!r}")
+    return int(value)
+
+
 def by_hand(latent_dim: int = 32, **indices) -> dict:
     """A by-hand choice, e.g. ``by_hand(ice=3, angle_deg=17)``; indices are checked."""
     out = {}
@@ -560,9 +565,7 @@ def by_hand(latent_dim: int = 32, **indices) -> dict:
         if i is None:
             out[factor] = None
             continue
-        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < latent_dim:
-            raise ValueError(f"latent index for {factor!r} must be an integer in [0, {latent_dim}); got {i!r}")
-        out[factor] = int(i)
+        out[factor] = check_latent_index(i, latent_dim, f"the latent for {factor!r}")
     return out
 
 
