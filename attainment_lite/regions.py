@@ -16,8 +16,9 @@ p(success | f) = Φ(f).
   Processes for Machine Learning*, Alg. 3.1, 3.2 and 5.1). Kernel
   hyper-parameters maximise the Laplace marginal likelihood by L-BFGS-B with
   exact gradients. This is the path of the paper-size data: a 400-trial fit takes
-  a fraction of a second. Trials whose ∇log p and W underflow are dropped from
-  prediction (they add nothing to it), which makes 10^6 predictions cheap.
+  about 0.3 s. Trials whose ∇log p and W underflow (far on the right side of the
+  boundary) add nothing to the posterior, its marginal likelihood or its gradient:
+  every cubic step of the fit, and every prediction, works on the others only.
 * LAPLACE_MAX_N < n ≤ :data:`EXACT_MAX_N`: a variational GP, full batch, with 512
   inducing points started on a seeded subset of the trials and learned (400
   steps). On the near-deterministic simulator outcomes the Laplace mode is
@@ -55,6 +56,7 @@ from typing import Any
 
 import numpy as np
 from scipy import linalg, optimize, special
+from scipy.linalg import lapack
 
 from .data import TRIALS_SCHEMA
 
@@ -83,8 +85,8 @@ _LOW = np.array([TRIALS_SCHEMA[f].low for f in FEATURES], dtype=float)
 _HIGH = np.array([TRIALS_SCHEMA[f].high for f in FEATURES], dtype=float)
 _SPAN = _HIGH - _LOW
 _MIN_TRIALS = 10
-_P_CLIP = 1e-12
-_ACTIVE_TOL = 1e-12  # |∇log p| and √W below this: the trial does not move the posterior  # probabilities are clipped this far from 0 and 1 in log-loss
+_P_CLIP = 1e-12  # probabilities are clipped this far from 0 and 1 in log-loss
+_ACTIVE_TOL = 1e-12  # |∇log p| and √W below this: the trial does not move the Laplace posterior
 
 # Bounds of the Laplace path's hyper-parameters, on the [0, 1]-scaled inputs: a
 # length-scale of 50 spans the design range fifty times over (the feature is
@@ -210,73 +212,109 @@ def _probit_derivatives(f: np.ndarray, ys: np.ndarray):
 
 
 class _Laplace:
-    """The Laplace approximation of GP classification for fixed hyper-parameters."""
+    """The Laplace approximation of GP classification for fixed hyper-parameters.
+
+    Trials far on the right side of the boundary have ∇log p and W below
+    :data:`_ACTIVE_TOL` (it underflows in double precision): they add nothing to the
+    posterior, its marginal likelihood or its gradient, so every cubic step works on
+    the block of the other ("active") trials only.
+    """
 
     def __init__(self, Z: np.ndarray, ys: np.ndarray, mean: float):
         self.Z, self.ys, self.mean = Z, ys, mean
         self.a = np.zeros(len(ys))  # warm start: the previous mode's K⁻¹(f - m)
 
+    def _psi(self, a: np.ndarray, f: np.ndarray, logp: np.ndarray) -> float:
+        """Ψ(f) = log p(y | f) - ½ (f - m)ᵀ K⁻¹ (f - m), with K⁻¹(f - m) = a."""
+        return -0.5 * a @ (f - self.mean) + logp.sum()
+
+    @staticmethod
+    def _factor(K: np.ndarray, w: np.ndarray, d1: np.ndarray):
+        """The active trials, their √W and the Cholesky factor of B = I + √W K √W on them."""
+        sw = np.sqrt(w)
+        act = np.flatnonzero((sw > _ACTIVE_TOL) | (np.abs(d1) > _ACTIVE_TOL))
+        if act.size == 0:
+            act = np.array([int(np.argmax(sw))])
+        swa = sw[act]
+        B = (K if act.size == len(w) else K[np.ix_(act, act)]) * swa[:, None]
+        B *= swa[None, :]
+        B.flat[::act.size + 1] += 1.0
+        return act, swa, linalg.cholesky(B, lower=True, overwrite_a=True, check_finite=False)
+
     def mode(self, K: np.ndarray, tol: float = 1e-10, max_iter: int = 100):
-        """Newton's method for the posterior mode (R&W Alg. 3.1), with step halving."""
-        n = K.shape[0]
+        """Newton's method for the posterior mode (R&W Alg. 3.1), with step halving.
+
+        It stops when the Newton decrement says a full step would raise Ψ by less
+        than ``tol`` (relative), or when step halving finds no ascent. Returns
+        a = K⁻¹(f̂ - m), f̂, the likelihood's derivatives at f̂, and the active trials
+        with their √W and factor of B at f̂ (the marginal likelihood and its gradient
+        reuse them).
+        """
         a = self.a
         f = self.mean + K @ a
-        logp, d1, w, _ = _probit_derivatives(f, self.ys)
-        psi = -0.5 * a @ (f - self.mean) + logp.sum()
-        for _ in range(max_iter):
-            sw = np.sqrt(w)
-            B = np.eye(n) + sw[:, None] * K * sw[None, :]
-            L = linalg.cholesky(B, lower=True, check_finite=False)
+        der = _probit_derivatives(f, self.ys)
+        psi = self._psi(a, f, der[0])
+        for it in range(max_iter + 1):
+            _, d1, w, _ = der
+            act, swa, L = self._factor(K, w, d1)
+            if it == max_iter:
+                break
             b = w * (f - self.mean) + d1
-            c = linalg.cho_solve((L, True), sw * (K @ b), check_finite=False)
-            a_new = b - sw * c
+            K_act = K if act.size == len(f) else K[act]
+            c = linalg.cho_solve((L, True), swa * (K_act @ b), check_finite=False)
+            da = b - a  # the Newton step in a, and in f = m + K a
+            da[act] -= swa * c
+            df = K @ da
+            # Ψ is concave with Hessian -(K⁻¹ + W): a full step gains ½ dfᵀ(K⁻¹ + W)df.
+            if 0.5 * (da @ df + w @ (df * df)) <= tol * max(1.0, abs(psi)):
+                break
             step = 1.0
             while True:
-                a_try = a + step * (a_new - a)
-                f_try = self.mean + K @ a_try
-                logp_t, d1_t, w_t, _ = _probit_derivatives(f_try, self.ys)
-                psi_try = -0.5 * a_try @ (f_try - self.mean) + logp_t.sum()
+                a_try, f_try = a + step * da, f + step * df
+                der_try = _probit_derivatives(f_try, self.ys)
+                psi_try = self._psi(a_try, f_try, der_try[0])
                 if psi_try >= psi - 1e-12 * abs(psi) or step < 1e-4:
                     break
                 step *= 0.5
-            converged = abs(psi_try - psi) <= tol * max(1.0, abs(psi))
-            a, f, logp, d1, w, psi = a_try, f_try, logp_t, d1_t, w_t, psi_try
-            if converged:
-                break
+            if psi_try < psi - 1e-12 * abs(psi):
+                break  # no ascent along the Newton direction: as close as rounding allows
+            a, f, der, psi = a_try, f_try, der_try, psi_try
         self.a = a
-        return a, f
+        return a, f, der, act, swa, L
 
     def objective(self, theta: np.ndarray):
         """-log q(y | θ) and its gradient in θ = (log s², log ℓ_1..5) (R&W Alg. 3.1 and 5.1)."""
-        Z = self.Z
         outputscale = math.exp(theta[0])
         ls = np.exp(theta[1:])
-        K = _rbf(Z, Z, ls, outputscale)
-        a, f = self.mode(K)
-        logp, d1, w, d3 = _probit_derivatives(f, self.ys)
-        sw = np.sqrt(w)
-        n = len(f)
-        B = np.eye(n) + sw[:, None] * K * sw[None, :]
-        L = linalg.cholesky(B, lower=True, check_finite=False)
-        log_q = -0.5 * a @ (f - self.mean) + logp.sum() - np.log(np.diag(L)).sum()
-        # Gradient: explicit part plus the implicit change of the mode with θ.
-        Linv_sw = linalg.solve_triangular(L, np.diag(sw), lower=True, check_finite=False)
-        R = Linv_sw.T @ Linv_sw  # diag(√W) B⁻¹ diag(√W) = (K + W⁻¹)⁻¹
-        C = Linv_sw @ K  # L⁻¹ √W K
-        # ∂log q/∂f̂ = -½ ∂log|B|/∂f̂ = +½ diag(Σ) ∇³log p, since W = -∇∇log p (GPML's infLaplace).
-        s2 = 0.5 * (np.diag(K) - (C * C).sum(0)) * d3
-        grad = np.empty(len(theta))
-        for j in range(len(theta)):
-            if j == 0:
-                Cj = K
-            else:
-                d = Z[:, j - 1] / ls[j - 1]
-                Cj = K * (d[:, None] - d[None, :]) ** 2
-            s1 = 0.5 * a @ (Cj @ a) - 0.5 * np.sum(R * Cj)
-            bj = Cj @ d1
-            s3 = bj - K @ (R @ bj)
-            grad[j] = s1 + s2 @ s3
-        self._last = (theta.copy(), a, sw, L)
+        K = _rbf(self.Z, self.Z, ls, outputscale)
+        a, f, (logp, d1, _, d3), act, swa, L = self.mode(K)
+        log_q = self._psi(a, f, logp) - np.log(np.diag(L)).sum()
+        # Gradient on the active block (elsewhere a, ∇log p and ∇³log p vanish):
+        # explicit part plus the implicit change of the mode with θ.
+        Ka = K if act.size == len(a) else K[np.ix_(act, act)]
+        aa, d1a, Za = a[act], d1[act], self.Z[act]
+        Binv, info = lapack.dpotri(L, lower=1)
+        if info != 0:  # pragma: no cover - L is a Cholesky factor of a matrix ≥ I
+            raise linalg.LinAlgError(f"dpotri failed (info={info})")
+        Binv += Binv.T  # dpotri fills the lower triangle; L's upper one is zero
+        Binv.flat[::act.size + 1] *= 0.5
+        R = swa[:, None] * Binv * swa[None, :]  # (K + W⁻¹)⁻¹ on the active block
+        KR = Ka @ R
+        # ∂log q/∂f̂ = -½ ∂log|B|/∂f̂ = +½ diag(Σ) ∇³log p, Σ = K - K R K (GPML's infLaplace).
+        s2 = 0.5 * (np.diag(Ka) - np.einsum("ij,ij->i", KR, Ka)) * d3[act]
+        # Per hyper-parameter, with C = ∂K/∂θ: ½ aᵀCa - ½ tr(RC) + s2ᵀ (I - KR) C ∇log p.
+        # C = K for log s²; C = K ∘ (d_i - d_k)² for log ℓ, d = z / ℓ. The squares expand
+        # into products with K and R∘K, so every length-scale costs matrix-vector work.
+        D = Za / ls
+        Ka_a, Kd1 = Ka @ aa, Ka @ d1a
+        KP = Ka @ np.hstack([aa[:, None] * D, d1a[:, None] * D, d1a[:, None] * D * D])
+        Ka_aD, Kd1D, Kd1DD = np.hsplit(KP, 3)
+        M = R * Ka
+        aCa = np.concatenate([[aa @ Ka_a], 2 * (aa * Ka_a) @ (D * D) - 2 * np.sum(aa[:, None] * D * Ka_aD, 0)])
+        trRC = np.concatenate([[M.sum()], 2 * M.sum(1) @ (D * D) - 2 * np.sum(D * (M @ D), 0)])
+        Cd1 = np.column_stack([Kd1, D * D * Kd1[:, None] - 2 * D * Kd1D + Kd1DD])
+        grad = 0.5 * aCa - 0.5 * trRC + s2 @ (Cd1 - KR @ Cd1)
+        self._last = {"theta": theta.copy(), "a": a, "active": act, "R": R}
         return -log_q, -grad
 
 
@@ -476,23 +514,19 @@ class PerformanceModel:
             if bar is not None:
                 bar.close()
         theta = res.x
-        if not np.array_equal(lap._last[0], theta):
+        if not np.array_equal(lap._last["theta"], theta):
             lap.objective(theta)
-        _, a, sw, L = lap._last
-        Linv_sw = linalg.solve_triangular(L, np.diag(sw), lower=True, check_finite=False)
+        last = lap._last
         self._ls_scaled = np.exp(theta[1:])
         self.outputscale_ = float(math.exp(theta[0]))
         self.n_iter_ = int(res.nit)
         self.log_marginal_likelihood_ = float(-res.fun)
         self.method_ = "laplace"
-        # Predictive: μ* = m + k*ᵀ ∇log p(y|f̂), σ*² = s² - k*ᵀ (K + W⁻¹)⁻¹ k*.
-        # Trials far on the right side of the boundary have ∇log p and W below 1e-300 in
-        # double precision: they add nothing to μ* or σ*², and prediction skips them.
-        A = Linv_sw.T @ Linv_sw
-        keep = (np.abs(a) > _ACTIVE_TOL) | (sw > _ACTIVE_TOL)
-        keep[np.argmax(sw)] = True  # never empty
-        self.n_active_ = int(keep.sum())
-        self._state = {"Z": Z[keep], "alpha": a[keep], "A": A[np.ix_(keep, keep)], "mean": mean}
+        # Predictive: μ* = m + k*ᵀ ∇log p(y|f̂), σ*² = s² - k*ᵀ (K + W⁻¹)⁻¹ k*, on the
+        # active trials only (the others add nothing to either).
+        act = last["active"]
+        self.n_active_ = int(act.size)
+        self._state = {"Z": Z[act], "alpha": last["a"][act], "A": last["R"], "mean": mean}
 
     def _fit_sparse(self, Z: np.ndarray, y: np.ndarray, *, m: int, batch: int, n_iter: int, lr: float) -> None:
         import gpytorch
@@ -608,7 +642,9 @@ class PerformanceModel:
     def _latent_laplace(self, Z: np.ndarray):
         st = self._state
         Ztr, alpha, A = st["Z"], st["alpha"], st["A"]
-        rows = max(1024, (1 << 24) // len(alpha))  # chunks of ~128 MB of kernel values
+        # Blocks of ~2 MB of kernel values stay in cache and reuse their memory: twice as
+        # fast as one large block (which page-faults its fresh allocation every call).
+        rows = max(256, (1 << 18) // len(alpha))
         mu = np.empty(len(Z))
         var = np.empty(len(Z))
         for lo in range(0, len(Z), rows):

@@ -4,6 +4,7 @@ Rows (``n``, ``method``, ``data``, ``fit_s``, ``predict_s``, ``log_loss``, ``bri
 
 * n = 400: the committed ``sweep400`` trials; held-out metrics on the 2048 ``sweep2000``
   trials. ``predict_s`` is a 100 × 100 slice (Kp vs angle on ice, 10^4 points).
+  ``fit_s`` and ``predict_s`` are medians of :data:`REPEATS` runs, for every method.
   ``sklearn_gpr`` is scikit-learn's ``GaussianProcessRegressor`` with
   ``ConstantKernel * RBF(length_scale=np.ones(5)) + WhiteKernel`` on the same
   [0, 1]-scaled inputs, predictions clipped to [0, 1] like the Gaussian model.
@@ -30,6 +31,10 @@ from scipy import special
 from attainment_lite import regions
 from attainment_lite.datasets import load_dataset
 from attainment_lite.regions import FEATURES, PerformanceModel
+
+#: n = 400 timings are the median of this many runs: single runs on a shared
+#: two-core machine vary by ±30 %.
+REPEATS = 5
 
 
 def synthetic_trials(n: int, seed: int) -> tuple[pd.DataFrame, np.ndarray, np.ndarray]:
@@ -58,26 +63,37 @@ def _metrics(y, p) -> dict:
             "ece": round(regions.expected_calibration_error(y, p), 4)}
 
 
-def _row(n, method, data, model, X_test, y_test, grid) -> dict:
-    t0 = time.perf_counter()
-    model.predict_success(grid)
-    predict_s = time.perf_counter() - t0
-    return {"n": n, "method": method, "data": data, "fit_s": round(model.fit_time_s_, 3),
-            "predict_s": round(predict_s, 3), **_metrics(y_test, model.predict_success(X_test))}
+def _median_time(fn, repeats: int):
+    """Median wall-clock seconds of ``fn()`` over ``repeats`` calls, and its last result."""
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), out
 
 
-def _sklearn_row(X, y, X_test, y_test, grid) -> dict:
+def _row(n, method, data, fit, X_test, y_test, grid, repeats: int = 1, fit_s: float | None = None):
+    """Time ``fit()`` (it returns a fitted model) and the model's slice prediction; score it.
+
+    With ``fit_s`` given, ``fit()`` only hands over a model fitted (and timed) before.
+    """
+    timed_s, model = _median_time(fit, repeats)
+    predict_s, _ = _median_time(lambda: model.predict_success(grid), repeats)
+    return {"n": n, "method": method, "data": data, "fit_s": round(timed_s if fit_s is None else fit_s, 3),
+            "predict_s": round(predict_s, 3), **_metrics(y_test, model.predict_success(X_test))}, model
+
+
+def _sklearn_row(X, y, X_test, y_test, grid, repeats: int) -> dict:
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
     scale = lambda A: regions._scale(regions._check_X(A))  # noqa: E731 - the model's own scaling
-    t0 = time.perf_counter()
-    gpr = GaussianProcessRegressor(ConstantKernel() * RBF(length_scale=np.ones(5)) + WhiteKernel(),
-                                   random_state=0).fit(scale(X), np.asarray(y, dtype=float))
-    fit_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    gpr.predict(scale(grid), return_std=True)
-    predict_s = time.perf_counter() - t0
+    fit = lambda: GaussianProcessRegressor(  # noqa: E731
+        ConstantKernel() * RBF(length_scale=np.ones(5)) + WhiteKernel(),
+        random_state=0).fit(scale(X), np.asarray(y, dtype=float))
+    fit_s, gpr = _median_time(fit, repeats)
+    predict_s, _ = _median_time(lambda: gpr.predict(scale(grid), return_std=True), repeats)
     p = np.clip(gpr.predict(scale(X_test)), 0, 1)
     return {"n": len(y), "method": "sklearn_gpr", "data": "sweep400", "fit_s": round(fit_s, 3),
             "predict_s": round(predict_s, 3), **_metrics(y_test, p)}
@@ -104,8 +120,8 @@ def _large_row(n: int, seed: int) -> dict:
     X, y, _ = synthetic_trials(n, seed=seed)
     rss_before_mb = _status_mb("VmRSS")
     model = PerformanceModel().fit(X, y)
-    peak_mb = _status_mb("VmHWM")
-    row = _row(n, "bernoulli", "synthetic", model, Xt, yt, _slice_points())
+    peak_mb = _status_mb("VmHWM")  # before any prediction allocates
+    row, _ = _row(n, "bernoulli", "synthetic", lambda: model, Xt, yt, _slice_points(), fit_s=model.fit_time_s_)
     row["oracle_log_loss"] = round(regions.log_loss(yt, pt), 4)
     row["n_iter"] = model.n_iter_
     row["fit_mem_mb"] = round(max(peak_mb - rss_before_mb, 0.0), 1)
@@ -119,22 +135,25 @@ def run() -> list[dict]:
     grid = _slice_points()
     rows = []
 
-    # n = 400, the paper's size; held out on the 2048 other trials.
+    # n = 400, the paper's size; held out on the 2048 other trials. Timings are the
+    # median of REPEATS runs (fit and predict each), for the baseline as for ours.
     X, y, Xt, yt = s400[F], s400["success"], s2000[F], s2000["success"]
-    b400 = PerformanceModel().fit(X, y)
-    rows.append(_row(400, "bernoulli", "sweep400", b400, Xt, yt, grid))
-    rows.append(_row(400, "gaussian", "sweep400", PerformanceModel("gaussian").fit(X, y), Xt, yt, grid))
-    sk = _sklearn_row(X, y, Xt, yt, grid)
+    row, b400 = _row(400, "bernoulli", "sweep400", lambda: PerformanceModel().fit(X, y), Xt, yt, grid, REPEATS)
+    rows.append(row)
+    rows.append(_row(400, "gaussian", "sweep400", lambda: PerformanceModel("gaussian").fit(X, y),
+                     Xt, yt, grid, REPEATS)[0])
+    sk = _sklearn_row(X, y, Xt, yt, grid, REPEATS)
     rows.append(sk)
-    rows[0]["fit_predict_s"] = round(rows[0]["fit_s"] + rows[0]["predict_s"], 3)
-    sk["fit_predict_s"] = round(sk["fit_s"] + sk["predict_s"], 3)
+    for r in (rows[0], sk):
+        r["fit_predict_s"] = round(r["fit_s"] + r["predict_s"], 3)
     rows[0]["speedup_vs_sklearn"] = round(sk["fit_predict_s"] / rows[0]["fit_predict_s"], 2)
     rows[0]["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
 
     # n = 2048; held out on sweep400 (another Sobol design, other seeds).
     X, y, Xt, yt = s2000[F], s2000["success"], s400[F], s400["success"]
-    rows.append(_row(2048, "bernoulli", "sweep2000", PerformanceModel().fit(X, y), Xt, yt, grid))
-    rows.append(_row(2048, "gaussian", "sweep2000", PerformanceModel("gaussian").fit(X, y), Xt, yt, grid))
+    rows.append(_row(2048, "bernoulli", "sweep2000", lambda: PerformanceModel().fit(X, y), Xt, yt, grid)[0])
+    rows.append(_row(2048, "gaussian", "sweep2000", lambda: PerformanceModel("gaussian").fit(X, y),
+                     Xt, yt, grid)[0])
     rows[-2]["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
 
     # Large n: synthetic outcomes (see the module docstring), sparse variational path,

@@ -231,6 +231,46 @@ def test_laplace_gradient_matches_finite_differences():
     np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-6)
 
 
+def _dense_laplace_log_q(Z, ys, mean, theta):
+    """Reference: R&W Alg. 3.1 with every trial in every matrix (no active set)."""
+    from scipy import linalg
+
+    K = regions._rbf(Z, Z, np.exp(theta[1:]), np.exp(theta[0]))
+    f = np.full(len(ys), mean)
+    for _ in range(200):
+        logp, d1, w, _ = regions._probit_derivatives(f, ys)
+        sw = np.sqrt(w)
+        L = linalg.cholesky(np.eye(len(f)) + sw[:, None] * K * sw[None, :], lower=True)
+        b = w * (f - mean) + d1
+        a = b - sw * linalg.cho_solve((L, True), sw * (K @ b))
+        f_new = mean + K @ a
+        if np.max(np.abs(f_new - f)) < 1e-12:
+            break
+        f = f_new
+    logp, _, w, _ = regions._probit_derivatives(f, ys)
+    sw = np.sqrt(w)
+    L = linalg.cholesky(np.eye(len(f)) + sw[:, None] * K * sw[None, :], lower=True)
+    return -0.5 * a @ (f - mean) + logp.sum() - np.log(np.diag(L)).sum()
+
+
+def test_laplace_on_the_active_trials_equals_the_dense_computation():
+    # Well-separated classes and a large signal variance: most trials sit far on the
+    # right side of the boundary, drop out of the active set, and must not change
+    # the marginal likelihood or its gradient.
+    rng = np.random.default_rng(1)
+    Z = rng.random((120, 5))
+    ys = np.where(Z[:, 0] + 0.2 * Z[:, 1] > 0.6, 1.0, -1.0)
+    theta = np.log([300.0, 0.3, 0.5, 5.0, 5.0, 5.0])
+    lap = regions._Laplace(Z, ys, 0.2)
+    value, grad = lap.objective(theta)
+    assert lap._last["active"].size < 0.8 * len(ys)  # the restriction is exercised
+    assert -value == pytest.approx(_dense_laplace_log_q(Z, ys, 0.2, theta), rel=1e-9)
+    h = 1e-6
+    fd = [(regions._Laplace(Z, ys, 0.2).objective(theta + e)[0]
+           - regions._Laplace(Z, ys, 0.2).objective(theta - e)[0]) / (2 * h) for e in np.eye(6) * h]
+    np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-5)
+
+
 def test_metrics_on_known_values():
     y = np.array([1, 0, 1, 1])
     p = np.array([0.9, 0.2, 0.6, 0.6])
