@@ -7,7 +7,11 @@ Rows (``n``, ``method``, ``data``, ``fit_s``, ``predict_s``, ``log_loss``, ``bri
   ``fit_s`` and ``predict_s`` are medians of :data:`REPEATS` runs, for every method.
   ``sklearn_gpr`` is scikit-learn's ``GaussianProcessRegressor`` with
   ``ConstantKernel * RBF(length_scale=np.ones(5)) + WhiteKernel`` on the same
-  [0, 1]-scaled inputs, predictions clipped to [0, 1] like the Gaussian model.
+  [0, 1]-scaled inputs, predictions clipped to [0, 1] like the Gaussian model;
+  ``speedup_vs_sklearn`` is its fit + slice time over the Bernoulli model's.
+  ``sklearn_gpc`` is scikit-learn's Laplace ``GaussianProcessClassifier`` with the
+  same kernel less the noise term: the like-for-like classifier, for context
+  (``speedup_vs_sklearn_gpc``).
 * n = 2048: ``sweep2000``; held-out metrics on ``sweep400`` (disjoint Sobol designs).
 * n = 10^4 and 10^5: **synthetic** outcomes, not simulated: y ~ Bernoulli(σ(2 g(x)))
   with g a smooth function shaped like the simulator's (success needs Kp above a
@@ -84,19 +88,28 @@ def _row(n, method, data, fit, X_test, y_test, grid, repeats: int = 1, fit_s: fl
             "predict_s": round(predict_s, 3), **_metrics(y_test, model.predict_success(X_test))}, model
 
 
-def _sklearn_row(X, y, X_test, y_test, grid, repeats: int) -> dict:
-    from sklearn.gaussian_process import GaussianProcessRegressor
+def _sklearn_row(method, X, y, X_test, y_test, grid, repeats: int) -> dict:
+    """scikit-learn on the same [0, 1]-scaled inputs: ``sklearn_gpr`` (the paper's GP
+    regression, predictions clipped to [0, 1]) or ``sklearn_gpc`` (its Laplace GP
+    classifier, like for like with the Bernoulli model; for context)."""
+    from sklearn.gaussian_process import GaussianProcessClassifier, GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
     scale = lambda A: regions._scale(regions._check_X(A))  # noqa: E731 - the model's own scaling
-    fit = lambda: GaussianProcessRegressor(  # noqa: E731
-        ConstantKernel() * RBF(length_scale=np.ones(5)) + WhiteKernel(),
-        random_state=0).fit(scale(X), np.asarray(y, dtype=float))
-    fit_s, gpr = _median_time(fit, repeats)
-    predict_s, _ = _median_time(lambda: gpr.predict(scale(grid), return_std=True), repeats)
-    p = np.clip(gpr.predict(scale(X_test)), 0, 1)
-    return {"n": len(y), "method": "sklearn_gpr", "data": "sweep400", "fit_s": round(fit_s, 3),
-            "predict_s": round(predict_s, 3), **_metrics(y_test, p)}
+    ard = ConstantKernel() * RBF(length_scale=np.ones(5))
+    if method == "sklearn_gpr":
+        fit = lambda: GaussianProcessRegressor(ard + WhiteKernel(), random_state=0).fit(  # noqa: E731
+            scale(X), np.asarray(y, dtype=float))
+        predict = lambda est, A: np.clip(est.predict(scale(A)), 0, 1)  # noqa: E731
+        predict_grid = lambda est: est.predict(scale(grid), return_std=True)  # noqa: E731
+    else:
+        fit = lambda: GaussianProcessClassifier(ard, random_state=0).fit(scale(X), np.asarray(y))  # noqa: E731
+        predict = lambda est, A: est.predict_proba(scale(A))[:, 1]  # noqa: E731
+        predict_grid = lambda est: predict(est, grid)  # noqa: E731
+    fit_s, est = _median_time(fit, repeats)
+    predict_s, _ = _median_time(lambda: predict_grid(est), repeats)
+    return {"n": len(y), "method": method, "data": "sweep400", "fit_s": round(fit_s, 3),
+            "predict_s": round(predict_s, 3), **_metrics(y_test, predict(est, X_test))}
 
 
 def _status_mb(field: str) -> float:
@@ -142,11 +155,13 @@ def run() -> list[dict]:
     rows.append(row)
     rows.append(_row(400, "gaussian", "sweep400", lambda: PerformanceModel("gaussian").fit(X, y),
                      Xt, yt, grid, REPEATS)[0])
-    sk = _sklearn_row(X, y, Xt, yt, grid, REPEATS)
-    rows.append(sk)
-    for r in (rows[0], sk):
+    for method in ("sklearn_gpr", "sklearn_gpc"):
+        rows.append(_sklearn_row(method, X, y, Xt, yt, grid, REPEATS))
+    for r in (rows[0], rows[2], rows[3]):
         r["fit_predict_s"] = round(r["fit_s"] + r["predict_s"], 3)
-    rows[0]["speedup_vs_sklearn"] = round(sk["fit_predict_s"] / rows[0]["fit_predict_s"], 2)
+    # The issue's figure is against the regression; the classifier's is context.
+    rows[0]["speedup_vs_sklearn"] = round(rows[2]["fit_predict_s"] / rows[0]["fit_predict_s"], 2)
+    rows[0]["speedup_vs_sklearn_gpc"] = round(rows[3]["fit_predict_s"] / rows[0]["fit_predict_s"], 2)
     rows[0]["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
 
     # n = 2048; held out on sweep400 (another Sobol design, other seeds).
