@@ -214,10 +214,10 @@ def _probit_derivatives(f: np.ndarray, ys: np.ndarray):
 class _Laplace:
     """The Laplace approximation of GP classification for fixed hyper-parameters.
 
-    Trials far on the right side of the boundary have ∇log p and W below
-    :data:`_ACTIVE_TOL` (it underflows in double precision): they add nothing to the
-    posterior, its marginal likelihood or its gradient, so every cubic step works on
-    the block of the other ("active") trials only.
+    Trials far on the right side of the boundary have |∇log p| and √W below
+    :data:`_ACTIVE_TOL`: their terms in the posterior, its marginal likelihood and its
+    gradient are below rounding, so every cubic step works on the block of the other
+    ("active") trials only (tested against the dense computation).
     """
 
     def __init__(self, Z: np.ndarray, ys: np.ndarray, mean: float):
