@@ -16,9 +16,10 @@ p(success | f) = Φ(f).
   Processes for Machine Learning*, Alg. 3.1, 3.2 and 5.1). Kernel
   hyper-parameters maximise the Laplace marginal likelihood by L-BFGS-B with
   exact gradients. This is the path of the paper-size data: a 400-trial fit takes
-  about 0.3 s. Trials whose ∇log p and W underflow (far on the right side of the
-  boundary) add nothing to the posterior, its marginal likelihood or its gradient:
-  every cubic step of the fit, and every prediction, works on the others only.
+  about 0.3 s. Trials far on the right side of the boundary, whose |∇log p| and √W
+  are below 1e-12, add nothing above rounding to the posterior, its marginal
+  likelihood or its gradient: every cubic step of the fit, and every prediction,
+  works on the others only.
 * LAPLACE_MAX_N < n ≤ :data:`EXACT_MAX_N`: a variational GP, full batch, with 512
   inducing points started on a seeded subset of the trials and learned (400
   steps). On the near-deterministic simulator outcomes the Laplace mode is
@@ -230,25 +231,26 @@ class _Laplace:
 
     @staticmethod
     def _factor(K: np.ndarray, w: np.ndarray, d1: np.ndarray):
-        """The active trials, their √W and the Cholesky factor of B = I + √W K √W on them."""
+        """The active trials, their √W, K's block on them and the Cholesky factor of B = I + √W K √W there."""
         sw = np.sqrt(w)
         act = np.flatnonzero((sw > _ACTIVE_TOL) | (np.abs(d1) > _ACTIVE_TOL))
         if act.size == 0:
             act = np.array([int(np.argmax(sw))])
         swa = sw[act]
-        B = (K if act.size == len(w) else K[np.ix_(act, act)]) * swa[:, None]
+        Ka = K if act.size == len(w) else K[np.ix_(act, act)]
+        B = Ka * swa[:, None]
         B *= swa[None, :]
         B.flat[::act.size + 1] += 1.0
-        return act, swa, linalg.cholesky(B, lower=True, overwrite_a=True, check_finite=False)
+        return act, swa, Ka, linalg.cholesky(B, lower=True, overwrite_a=True, check_finite=False)
 
     def mode(self, K: np.ndarray, tol: float = 1e-10, max_iter: int = 100):
         """Newton's method for the posterior mode (R&W Alg. 3.1), with step halving.
 
         It stops when the Newton decrement says a full step would raise Ψ by less
         than ``tol`` (relative), or when step halving finds no ascent. Returns
-        a = K⁻¹(f̂ - m), f̂, the likelihood's derivatives at f̂, and the active trials
-        with their √W and factor of B at f̂ (the marginal likelihood and its gradient
-        reuse them).
+        a = K⁻¹(f̂ - m), f̂, the likelihood's derivatives at f̂, and :meth:`_factor`'s
+        (active trials, √W, K block, factor of B) at f̂, which the marginal likelihood
+        and its gradient reuse.
         """
         a = self.a
         f = self.mean + K @ a
@@ -256,7 +258,7 @@ class _Laplace:
         psi = self._psi(a, f, der[0])
         for it in range(max_iter + 1):
             _, d1, w, _ = der
-            act, swa, L = self._factor(K, w, d1)
+            act, swa, Ka, L = self._factor(K, w, d1)
             if it == max_iter:
                 break
             b = w * (f - self.mean) + d1
@@ -268,30 +270,29 @@ class _Laplace:
             # Ψ is concave with Hessian -(K⁻¹ + W): a full step gains ½ dfᵀ(K⁻¹ + W)df.
             if 0.5 * (da @ df + w @ (df * df)) <= tol * max(1.0, abs(psi)):
                 break
-            step = 1.0
+            step, floor = 1.0, psi - 1e-12 * abs(psi)
             while True:
                 a_try, f_try = a + step * da, f + step * df
                 der_try = _probit_derivatives(f_try, self.ys)
                 psi_try = self._psi(a_try, f_try, der_try[0])
-                if psi_try >= psi - 1e-12 * abs(psi) or step < 1e-4:
+                if psi_try >= floor or step < 1e-4:
                     break
                 step *= 0.5
-            if psi_try < psi - 1e-12 * abs(psi):
+            if psi_try < floor:
                 break  # no ascent along the Newton direction: as close as rounding allows
             a, f, der, psi = a_try, f_try, der_try, psi_try
         self.a = a
-        return a, f, der, act, swa, L
+        return a, f, der, (act, swa, Ka, L)
 
     def objective(self, theta: np.ndarray):
         """-log q(y | θ) and its gradient in θ = (log s², log ℓ_1..5) (R&W Alg. 3.1 and 5.1)."""
         outputscale = math.exp(theta[0])
         ls = np.exp(theta[1:])
         K = _rbf(self.Z, self.Z, ls, outputscale)
-        a, f, (logp, d1, _, d3), act, swa, L = self.mode(K)
+        a, f, (logp, d1, _, d3), (act, swa, Ka, L) = self.mode(K)
         log_q = self._psi(a, f, logp) - np.log(np.diag(L)).sum()
         # Gradient on the active block (elsewhere a, ∇log p and ∇³log p vanish):
         # explicit part plus the implicit change of the mode with θ.
-        Ka = K if act.size == len(a) else K[np.ix_(act, act)]
         aa, d1a, Za = a[act], d1[act], self.Z[act]
         Binv, info = lapack.dpotri(L, lower=1)
         if info != 0:  # pragma: no cover - L is a Cholesky factor of a matrix ≥ I
