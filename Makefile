@@ -56,7 +56,7 @@ data-%: venv
 	$(BIN)/python -m attainment_lite.cli data $*
 
 # Retrain the committed Beta-VAE (data/vae.pt + sidecar) by attainment_lite.pretrained.RECIPE;
-# about an hour on one CPU thread, rendering its 8000 images first.
+# about 25 minutes on one CPU thread, rendering its 8000 images first.
 model: venv
 	$(BIN)/python -m attainment_lite.cli model
 

@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--n-jobs", type=int, default=2)
     d.set_defaults(func=_data)
 
-    m = sub.add_parser("model", help="retrain the committed Beta-VAE by its recipe (about an hour on a CPU)")
+    m = sub.add_parser("model", help="retrain the committed Beta-VAE by its recipe (about 25 minutes on one CPU thread)")
     m.add_argument("--out", default=None, help="checkpoint to write (default: data/vae.pt)")
     m.set_defaults(func=_model)
     return parser

@@ -56,7 +56,7 @@ def draw_factors(n: int, seed: int, *, augment: bool = True) -> pd.DataFrame:
         lateral[:] = 0.0
         heading[:] = 0.0
         brightness[:] = 1.0
-    return pd.DataFrame({"ice": ice.astype(np.int64), "angle_deg": angle, "lateral_m": lateral,
+    return pd.DataFrame({"ice": ice, "angle_deg": angle, "lateral_m": lateral,
                          "heading_deg": heading, "brightness": brightness}, columns=list(FACTOR_COLUMNS))
 
 

@@ -1,6 +1,6 @@
 """The committed Beta-VAE: its recipe, retraining it (``make model``), loading it checked.
 
-Training the paper's Beta-VAE takes most of an hour on two CPU cores, too long for a
+Training the paper's Beta-VAE takes about 25 minutes on one CPU thread, too long for a
 chapter run in class or in CI, so one trained model is committed as
 ``data/vae.pt`` (weights, about 2 MB) with a provenance sidecar
 ``data/vae.pt.provenance.json`` that records the recipe below, the versions, the
@@ -75,11 +75,11 @@ def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | No
     from .sweep import write_provenance
 
     path = MODEL_PATH if path is None else path
-    r = dict(RECIPE if recipe is None else recipe)
-    unknown = set(r) - set(RECIPE)
+    given = {} if recipe is None else dict(recipe)
+    unknown = set(given) - set(RECIPE)
     if unknown:
         raise ValueError(f"recipe has unknown key(s) {sorted(unknown)}; known: {sorted(RECIPE)}")
-    r = {**RECIPE, **r}
+    r = {**RECIPE, **given}
     torch.set_num_threads(int(r["threads"]))
     images, factors = load_or_make_images(int(r["n_images"]), int(r["image_seed"]), cache_dir, n_jobs=2)
     n_train = int(r["n_train"])
