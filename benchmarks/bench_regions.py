@@ -77,15 +77,17 @@ def _median_time(fn, repeats: int):
     return float(np.median(times)), out
 
 
-def _row(n, method, data, fit, X_test, y_test, grid, repeats: int = 1, fit_s: float | None = None):
-    """Time ``fit()`` (it returns a fitted model) and the model's slice prediction; score it.
-
-    With ``fit_s`` given, ``fit()`` only hands over a model fitted (and timed) before.
-    """
-    timed_s, model = _median_time(fit, repeats)
+def _row(n, method, data, model, fit_s, X_test, y_test, grid, repeats: int = 1) -> dict:
+    """A fitted model's row: its fit time, the (median) time of its slice prediction, held-out scores."""
     predict_s, _ = _median_time(lambda: model.predict_success(grid), repeats)
-    return {"n": n, "method": method, "data": data, "fit_s": round(timed_s if fit_s is None else fit_s, 3),
-            "predict_s": round(predict_s, 3), **_metrics(y_test, model.predict_success(X_test))}, model
+    return {"n": n, "method": method, "data": data, "fit_s": round(fit_s, 3),
+            "predict_s": round(predict_s, 3), **_metrics(y_test, model.predict_success(X_test))}
+
+
+def _fitted_row(n, method, data, fit, X_test, y_test, grid, repeats: int = 1):
+    """Time ``fit()`` (it returns a fitted model) over ``repeats`` runs; its row and the model."""
+    fit_s, model = _median_time(fit, repeats)
+    return _row(n, method, data, model, fit_s, X_test, y_test, grid, repeats), model
 
 
 def _sklearn_row(method, X, y, X_test, y_test, grid, repeats: int) -> dict:
@@ -134,7 +136,7 @@ def _large_row(n: int, seed: int) -> dict:
     rss_before_mb = _status_mb("VmRSS")
     model = PerformanceModel().fit(X, y)
     peak_mb = _status_mb("VmHWM")  # before any prediction allocates
-    row, _ = _row(n, "bernoulli", "synthetic", lambda: model, Xt, yt, _slice_points(), fit_s=model.fit_time_s_)
+    row = _row(n, "bernoulli", "synthetic", model, model.fit_time_s_, Xt, yt, _slice_points())
     row["oracle_log_loss"] = round(regions.log_loss(yt, pt), 4)
     row["n_iter"] = model.n_iter_
     row["fit_mem_mb"] = round(max(peak_mb - rss_before_mb, 0.0), 1)
@@ -151,25 +153,25 @@ def run() -> list[dict]:
     # n = 400, the paper's size; held out on the 2048 other trials. Timings are the
     # median of REPEATS runs (fit and predict each), for the baseline as for ours.
     X, y, Xt, yt = s400[F], s400["success"], s2000[F], s2000["success"]
-    row, b400 = _row(400, "bernoulli", "sweep400", lambda: PerformanceModel().fit(X, y), Xt, yt, grid, REPEATS)
-    rows.append(row)
-    rows.append(_row(400, "gaussian", "sweep400", lambda: PerformanceModel("gaussian").fit(X, y),
-                     Xt, yt, grid, REPEATS)[0])
-    for method in ("sklearn_gpr", "sklearn_gpc"):
-        rows.append(_sklearn_row(method, X, y, Xt, yt, grid, REPEATS))
-    for r in (rows[0], rows[2], rows[3]):
+    ours, b400 = _fitted_row(400, "bernoulli", "sweep400", lambda: PerformanceModel().fit(X, y), Xt, yt, grid,
+                             REPEATS)
+    gaussian, _ = _fitted_row(400, "gaussian", "sweep400", lambda: PerformanceModel("gaussian").fit(X, y),
+                              Xt, yt, grid, REPEATS)
+    gpr, gpc = (_sklearn_row(m, X, y, Xt, yt, grid, REPEATS) for m in ("sklearn_gpr", "sklearn_gpc"))
+    rows += [ours, gaussian, gpr, gpc]
+    for r in (ours, gpr, gpc):
         r["fit_predict_s"] = round(r["fit_s"] + r["predict_s"], 3)
     # The issue's figure is against the regression; the classifier's is context.
-    rows[0]["speedup_vs_sklearn"] = round(rows[2]["fit_predict_s"] / rows[0]["fit_predict_s"], 2)
-    rows[0]["speedup_vs_sklearn_gpc"] = round(rows[3]["fit_predict_s"] / rows[0]["fit_predict_s"], 2)
-    rows[0]["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
+    ours["speedup_vs_sklearn"] = round(gpr["fit_predict_s"] / ours["fit_predict_s"], 2)
+    ours["speedup_vs_sklearn_gpc"] = round(gpc["fit_predict_s"] / ours["fit_predict_s"], 2)
+    ours["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
 
     # n = 2048; held out on sweep400 (another Sobol design, other seeds).
     X, y, Xt, yt = s2000[F], s2000["success"], s400[F], s400["success"]
-    rows.append(_row(2048, "bernoulli", "sweep2000", lambda: PerformanceModel().fit(X, y), Xt, yt, grid)[0])
-    rows.append(_row(2048, "gaussian", "sweep2000", lambda: PerformanceModel("gaussian").fit(X, y),
-                     Xt, yt, grid)[0])
-    rows[-2]["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
+    ours = _fitted_row(2048, "bernoulli", "sweep2000", lambda: PerformanceModel().fit(X, y), Xt, yt, grid)[0]
+    ours["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
+    rows += [ours, _fitted_row(2048, "gaussian", "sweep2000", lambda: PerformanceModel("gaussian").fit(X, y),
+                               Xt, yt, grid)[0]]
 
     # Large n: synthetic outcomes (see the module docstring), sparse variational path,
     # each in a fresh process for its memory figure.
