@@ -28,7 +28,7 @@ html:
 
 sphinx:
   extra_extensions:
-    - attainment_lite.sphinx_ext
+    - attainment_lite.booktools.sphinx_ext
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true

@@ -23,10 +23,11 @@ def _trial(args) -> int:
 
 
 def _sweep(args) -> int:
-    from . import sweep
+    from . import designs, sweep
+    from .provenance import write_provenance
     from .data import save_trials
 
-    make = {"sobol": sweep.sobol_design, "lhs": sweep.lhs_design}[args.design]
+    make = {"sobol": designs.sobol_design, "lhs": designs.lhs_design}[args.design]
     design = make(args.n, seed=args.seed, n_repeats=args.repeats)
     client = None
     if args.scheduler:
@@ -39,7 +40,7 @@ def _sweep(args) -> int:
         if client is not None:
             client.close()
     save_trials(trials, args.out)
-    sweep.write_provenance(args.out, generator="attainment-lite sweep", seed=args.seed,
+    write_provenance(args.out, generator="attainment-lite sweep", seed=args.seed,
                            arguments={"design": args.design, "n": args.n, "repeats": args.repeats})
     print(f"{len(trials)} trials -> {args.out}")
     return 0

@@ -42,22 +42,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .validation import check_positive_int, check_real
+
 __all__ = ["PIDGains", "WheelSpeedPID", "check_gains"]
-
-
-def _finite_nonneg(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
-    return v
 
 
 def check_gains(kp: float, ki: float, kd: float) -> tuple[float, float, float]:
     """Validate PID gains (finite, non-negative) and return them as floats."""
-    return _finite_nonneg("kp", kp), _finite_nonneg("ki", ki), _finite_nonneg("kd", kd)
+    return tuple(check_real(v, name, low=0.0) for name, v in (("kp", kp), ("ki", ki), ("kd", kd)))
 
 
 @dataclass(frozen=True)
@@ -129,12 +121,9 @@ class WheelSpeedPID:
             raise ValueError(f"gains must be a PIDGains; got {type(gains).__name__}")
         for name, v in (("max_wheel_speed_rad_s", max_wheel_speed_rad_s), ("torque_limit_nm", torque_limit_nm),
                         ("dt_s", dt_s), ("derivative_cutoff_hz", derivative_cutoff_hz)):
-            if not (isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0; got {v!r}")
-        if not (isinstance(setpoint_fraction, (int, float)) and 0.0 <= setpoint_fraction <= 1.0):
-            raise ValueError(f"setpoint_fraction must lie in [0, 1]; got {setpoint_fraction!r}")
-        if not isinstance(n_wheels, (int, np.integer)) or n_wheels < 1:
-            raise ValueError(f"n_wheels must be a positive integer; got {n_wheels!r}")
+            check_real(v, name, low=0.0, low_open=True)
+        check_real(setpoint_fraction, "setpoint_fraction", low=0.0, high=1.0)
+        check_positive_int(n_wheels, "n_wheels")
         if not isinstance(coupled_sides, (bool, np.bool_)):
             raise ValueError(f"coupled_sides must be a bool; got {coupled_sides!r}")
         if coupled_sides and n_wheels != 4:

@@ -12,11 +12,9 @@ caught where it enters rather than three chapters later.
 
 from __future__ import annotations
 
-import importlib
 import math
 import numbers
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -24,26 +22,12 @@ from typing import Mapping
 
 import numpy as np
 
-
-class _LazyModule:
-    """A module imported on first attribute access.
-
-    Sweep workers import this module (through :mod:`attainment_lite.sweep`)
-    only for the schema's constants; deferring pandas spares each worker
-    process about half a second of start-up, which matters for short sweeps.
-    """
-
-    def __init__(self, name: str):
-        self._name = name
-
-    def __getattr__(self, attr: str):
-        return getattr(importlib.import_module(self._name), attr)
-
-    def __repr__(self) -> str:
-        return f"<lazy module {self._name!r}>"
+from .atomic import atomic_write
+from .lazy import LazyModule
+from .space import X_AXES
 
 
-pd = _LazyModule("pandas")
+pd = LazyModule("pandas")  # sweep workers import the schema, not pandas
 
 __all__ = [
     "FAILURE_REASONS",
@@ -57,15 +41,8 @@ __all__ = [
     "load_trials",
     "save_trials",
     "atomic_write_parquet",
-    "check_seed",
 ]
 
-
-def check_seed(seed) -> int:
-    """Validate a seed (a non-negative integer, not a bool) and return it as ``int``."""
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer; got {seed!r}")
-    return int(seed)
 
 #: Why a trial ended; ``"none"`` exactly when the trial succeeded.
 FAILURE_REASONS: tuple[str, ...] = (
@@ -119,21 +96,9 @@ _SCHEMA = {
     "trial_id": ColumnSpec(
         "str", "key",
         "Stable hash of the trial's inputs and seed; unique within a table."),
-    "ice": ColumnSpec(
-        "int8", "input", "1 if the ramp carries the low-friction ice patch, else 0.",
-        low=0, high=1),
-    "angle_deg": ColumnSpec(
-        "float64", "input", "Ramp inclination above the horizontal.",
-        unit="deg", low=0.0, high=30.0, hint="(degrees expected; radians or percent grade given?)"),
-    "kp": ColumnSpec(
-        "float64", "input", "Proportional gain of the wheel-speed PID, on normalised error.",
-        unit="1", low=0.0, high=2.0, hint="(gains act on the normalised speed error)"),
-    "ki": ColumnSpec(
-        "float64", "input", "Integral gain of the wheel-speed PID, on normalised error.",
-        unit="1/s", low=0.0, high=0.05, hint="(ki is per second, on normalised error)"),
-    "kd": ColumnSpec(
-        "float64", "input", "Derivative gain of the wheel-speed PID, on normalised error.",
-        unit="s", low=0.0, high=0.01, hint="(kd is in seconds, on normalised error)"),
+    **{name: ColumnSpec("int8" if axis.discrete else "float64", "input", axis.description,
+                        unit=axis.unit, low=axis.low, high=axis.high, hint=axis.hint)
+       for name, axis in X_AXES.items()},
     "seed": ColumnSpec(
         "int64", "input", "Seed of the trial's random draws (sensor noise, start pose).",
         low=0, high=2**63 - 1),
@@ -541,39 +506,6 @@ def save_trials(
 
 
 def atomic_write_parquet(df: pd.DataFrame, path: Path) -> None:
-    """Write ``df`` to ``path`` through a temporary file, fsync and rename.
-
-    Temporary names start with ``.tmp-`` so that readers of a directory of
-    parts can skip (and clean) what a killed writer left behind.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            df.to_parquet(fh, index=None)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; data files are for every reader
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    _fsync_dir(path.parent)
-
-
-def _fsync_dir(directory: Path) -> None:
-    # Makes the rename itself durable; not all platforms allow opening a directory.
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    """Write ``df`` to ``path`` as Parquet, atomically (:func:`attainment_lite.atomic.atomic_write`)."""
+    with atomic_write(path, "wb") as fh:
+        df.to_parquet(fh, index=None)

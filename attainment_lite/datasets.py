@@ -25,7 +25,8 @@ from typing import Callable
 
 import pandas as pd
 
-from . import sweep
+from . import designs, sweep
+from .provenance import verify_provenance, write_provenance
 
 __all__ = ["DATA_DIR", "DATASETS", "EFFECT_TEST_VALUES", "PAPER_CASES", "make_dataset", "load_dataset",
            "dataset_path"]
@@ -62,19 +63,19 @@ class DatasetSpec:
 
 
 def _sobol(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
-    design = sweep.sobol_design(spec.arguments["n"], seed=spec.seed)
+    design = designs.sobol_design(spec.arguments["n"], seed=spec.seed)
     return sweep.run_sweep(design, n_jobs=n_jobs, progress=progress)
 
 
 def _slices(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
     args = spec.arguments
-    kikd = sweep.sobol_design(args["n_kikd"], seed=spec.seed, fixed={"kp": 1.0, "ice": 0})
+    kikd = designs.sobol_design(args["n_kikd"], seed=spec.seed, fixed={"kp": 1.0, "ice": 0})
     kikd["slice"] = "kikd_at_kp1"
     points = pd.DataFrame(
         [{"ice": 1, "angle_deg": args["case_angle_deg"], "kp": kp, "ki": ki, "kd": kd, "slice": label}
          for label, kp, ki, kd in PAPER_CASES]
     )
-    cases = sweep.points_design(points, seed=spec.seed + 1, n_repeats=args["case_repeats"])
+    cases = designs.points_design(points, seed=spec.seed + 1, n_repeats=args["case_repeats"])
     cases["slice"] = points["slice"].repeat(args["case_repeats"]).to_numpy()
     design = pd.concat([kikd, cases], ignore_index=True)
     return sweep.run_sweep(design, n_jobs=n_jobs, progress=progress)
@@ -83,7 +84,7 @@ def _slices(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
 def _effects(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
     from .effects import Twin
 
-    design = sweep.sobol_design(spec.arguments["n"], seed=spec.seed)
+    design = designs.sobol_design(spec.arguments["n"], seed=spec.seed)
     tables = []
     runs = [("nominal", float("nan"), None)] + [
         (name, value, Twin({name: value})) for name, value in spec.arguments["values"].items()
@@ -129,7 +130,7 @@ def make_dataset(name: str, *, data_dir: Path | str = DATA_DIR, n_jobs: int = 2,
     trials = trials.drop(columns=["wall_s"], errors="ignore")  # timings differ run to run
     path.parent.mkdir(parents=True, exist_ok=True)
     save_trials(trials, path)
-    sweep.write_provenance(path, generator=f"attainment_lite.datasets.make_dataset({name!r}) / make data",
+    write_provenance(path, generator=f"attainment_lite.datasets.make_dataset({name!r}) / make data",
                            arguments=spec.arguments, seed=spec.seed)
     return path
 
@@ -141,5 +142,5 @@ def load_dataset(name: str, data_dir: Path | str = DATA_DIR) -> pd.DataFrame:
     path = dataset_path(name, data_dir)
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing; regenerate it with `make data`")
-    sweep.verify_provenance(path)
+    verify_provenance(path)
     return load_trials(path)

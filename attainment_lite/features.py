@@ -16,9 +16,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["LatentReadout", "readout_on_halves", "learned_features", "region_cost"]
+from .space import X_AXES
 
-_ANGLE_RANGE = (0.0, 30.0)
+__all__ = ["LatentReadout", "ice_classifier", "angle_regressor", "ice_accuracy", "angle_fit", "readout_on_halves",
+           "learned_features", "region_cost"]
+
+_ANGLE_LIMITS = (X_AXES["angle_deg"].low, X_AXES["angle_deg"].high)
 
 
 def ice_classifier():
@@ -94,7 +97,7 @@ class LatentReadout:
         z = self._check_z(z)
         p_ice = self.ice_classifier_.predict_proba(z[:, [self.ice_latent]])[:, 1]
         angle = self.angle_regressor_.predict(z[:, [self.angle_latent]])
-        return pd.DataFrame({"ice": p_ice, "angle_deg": np.clip(angle, *_ANGLE_RANGE)})
+        return pd.DataFrame({"ice": p_ice, "angle_deg": np.clip(angle, *_ANGLE_LIMITS)})
 
     def score(self, z, factors: pd.DataFrame) -> dict:
         """Held-out quality of the read-out: ice accuracy, angle R² and mean absolute error (°)."""
@@ -156,7 +159,7 @@ def region_cost(model_true, model_learned, test_true: pd.DataFrame, test_learned
     region (the share of trials both regions classify alike) and the two
     regions' intersection over union.
     """
-    from .regions import brier_score, log_loss
+    from .metrics import brier_score, log_loss
 
     if len(test_true) != len(test_learned) or not (test_true.index == test_learned.index).all():
         raise ValueError("test_true and test_learned must hold the same trials in the same order")
@@ -174,3 +177,61 @@ def region_cost(model_true, model_learned, test_true: pd.DataFrame, test_learned
     rows[0]["region_agreement"] = 1.0
     rows[0]["region_iou"] = 1.0
     return pd.DataFrame(rows).set_index("features")
+
+
+# ---------------------------------------------------------------------------------------------
+# evaluation of a chosen latent
+
+
+def _one_column(x, name: str) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 2 and x.shape[1] == 1:
+        x = x[:, 0]
+    if x.ndim != 1 or not np.all(np.isfinite(x)):
+        raise ValueError(f"{name} must be one finite latent per image (1-D); got shape {x.shape}")
+    return x
+
+
+def ice_accuracy(z_ice, ice, *, cv: int = 5, seed: int = 0) -> float:
+    """Cross-validated accuracy of a logistic threshold on the one ice latent.
+
+    Stratified ``cv``-fold; each fold's classifier is fitted on the other folds only,
+    so the number is a held-out accuracy.  The classifier is the ice read-out of
+    :class:`LatentReadout`.
+    """
+    from sklearn.model_selection import StratifiedKFold, cross_val_score
+
+    x = _one_column(z_ice, "z_ice")
+    y = np.asarray(ice).astype(int)
+    if len(y) != len(x) or not set(np.unique(y)) <= {0, 1}:
+        raise ValueError("ice must be 0/1 with one value per row of z_ice")
+    folds = StratifiedKFold(n_splits=cv, shuffle=True, random_state=seed)
+    scores = cross_val_score(ice_classifier(), x[:, None], y, cv=folds, scoring="accuracy")
+    return float(scores.mean())
+
+
+def angle_fit(z_angle, angle, *, method: str = "isotonic", test_size: float = 0.25, seed: int = 0) -> dict:
+    """Held-out fit of the angle from its one latent.
+
+    ``method="linear"`` is the paper's linear feature map; ``"isotonic"`` a monotone
+    fit (the latent need not be linear in degrees); both are the angle read-outs of
+    :class:`LatentReadout`.  Fitted on a random
+    ``1 − test_size`` share, scored on the rest.
+
+    Returns
+    -------
+    dict
+        ``r2``, ``mae_deg`` on the held-out share, ``method``, ``n_test``.
+    """
+    from sklearn.metrics import mean_absolute_error, r2_score
+    from sklearn.model_selection import train_test_split
+
+    x = _one_column(z_angle, "z_angle")
+    y = np.asarray(angle, dtype=float)
+    if y.shape != x.shape:
+        raise ValueError(f"angle must have one value per row of z_angle ({len(x)}); got shape {y.shape}")
+    regressor = angle_regressor(method, name="method")
+    xtr, xte, ytr, yte = train_test_split(x[:, None], y, test_size=test_size, random_state=seed)
+    pred = regressor.fit(xtr, ytr).predict(xte)
+    return {"r2": float(r2_score(yte, pred)), "mae_deg": float(mean_absolute_error(yte, pred)),
+            "method": method, "n_test": int(len(yte))}

@@ -17,6 +17,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .atomic import atomic_write
+from .validation import check_positive_int
+
 __all__ = ["FACTOR_COLUMNS", "draw_factors", "render_factors", "augment_images", "make_images",
            "images_for_features", "load_or_make_images", "white_pixel_count"]
 
@@ -31,19 +34,13 @@ _LATERAL_M = 0.1
 _HEADING_DEG = 3.0
 
 
-def _check_n(n) -> int:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or int(n) < 1:
-        raise ValueError(f"n must be a positive integer (number of images); got {n!r}")
-    return int(n)
-
-
 def draw_factors(n: int, seed: int, *, augment: bool = True) -> pd.DataFrame:
     """Draw ``n`` rows of generating factors from a generator seeded with ``seed``.
 
     With ``augment=False`` the pose jitter is zero and the brightness 1, so the
     images differ only in ice and angle.
     """
-    n = _check_n(n)
+    n = check_positive_int(n, "n", why="number of images")
     # one row of uniforms per image (row-major), so the first k rows do not depend on n
     u = np.random.default_rng(seed).random((n, 5))
     ice = (u[:, 0] < 0.5).astype(np.int64)
@@ -78,8 +75,7 @@ def render_factors(factors: pd.DataFrame, *, size: int = 64, n_jobs: int = 1) ->
     ``n_jobs`` worker processes share the rows in contiguous chunks; the result does
     not depend on ``n_jobs`` since rendering is deterministic.
     """
-    if not isinstance(n_jobs, (int, np.integer)) or n_jobs < 1:
-        raise ValueError(f"n_jobs must be a positive integer; got {n_jobs!r}")
+    check_positive_int(n_jobs, "n_jobs")
     rows = list(zip(factors["ice"].astype(int), factors["angle_deg"].astype(float),
                     factors["lateral_m"].astype(float), factors["heading_deg"].astype(float)))
     if n_jobs == 1 or len(rows) < 2 * n_jobs:
@@ -179,7 +175,7 @@ def load_or_make_images(n: int, seed: int, cache_dir: str | os.PathLike = "data/
                         size: int = 64, augment: bool = True,
                         n_jobs: int = 1) -> tuple[np.ndarray, pd.DataFrame]:
     """:func:`make_images`, cached as ``.npz`` in ``cache_dir`` (regenerable, git-ignored)."""
-    n = _check_n(n)
+    n = check_positive_int(n, "n", why="number of images")
     path = Path(cache_dir) / f"images_n{n}_seed{seed}_s{size}_aug{int(bool(augment))}.npz"
     if path.exists():
         try:
@@ -191,10 +187,8 @@ def load_or_make_images(n: int, seed: int, cache_dir: str | os.PathLike = "data/
         except (OSError, KeyError, ValueError):
             pass  # a broken cache file is regenerated below
     images, factors = make_images(n, seed, size=size, augment=augment, n_jobs=n_jobs)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, images=images, **{c: factors[c].to_numpy() for c in FACTOR_COLUMNS})
-    os.replace(tmp, path)
+    with atomic_write(path, "wb") as fh:
+        np.savez_compressed(fh, images=images, **{c: factors[c].to_numpy() for c in FACTOR_COLUMNS})
     return images, factors
 
 

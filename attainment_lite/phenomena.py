@@ -171,7 +171,7 @@ def paper_phenomena(trials: pd.DataFrame, slices: pd.DataFrame) -> pd.DataFrame:
 
     ``trials`` is a space-filling sweep (e.g. ``sweep2000``), ``slices`` the targeted
     slices (Ki/Kd at Kp = 1; the worked cases). Returns one row per check:
-    ``check``, ``value``, ``expect`` (as in :mod:`attainment_lite.claims`) and
+    ``check``, ``value``, ``expect`` (as in :mod:`attainment_lite.expectations`) and
     ``what`` (the claim and its test).
     """
     rows = []
@@ -264,6 +264,6 @@ def effect_signatures(effects: pd.DataFrame, catalogue=None) -> pd.DataFrame:
 
 def holds(value: float, expect: str) -> bool:
     """Whether a check's value meets its stated expectation (``">= 0.8"``, ``"in [a, b]"``)."""
-    from .claims import parse_expectation
+    from .expectations import parse_expectation
 
     return bool(parse_expectation(expect)(value))

@@ -201,7 +201,7 @@ def slice_grid(x_axis: str, y_axis: str, fixed: dict, resolution: int = 60, spac
     """A grid over two axes of X with the other axes fixed: (xs, ys, table of points)."""
     import pandas as pd
 
-    from .sweep import AXES, DESIGN_SPACE
+    from .space import AXES, DESIGN_SPACE
 
     space = DESIGN_SPACE if space is None else space
     if x_axis == y_axis:

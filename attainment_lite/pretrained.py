@@ -72,7 +72,7 @@ def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | No
     from . import vae
     from .features import readout_on_halves
     from .images import load_or_make_images
-    from .sweep import write_provenance
+    from .provenance import write_provenance
 
     path = MODEL_PATH if path is None else path
     given = {} if recipe is None else dict(recipe)
@@ -112,7 +112,7 @@ def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | No
 def load_pretrained(path: str | os.PathLike = MODEL_PATH):
     """The committed model (eval mode, CPU) and its meta, after checking its sidecar's SHA-256."""
     from . import vae
-    from .sweep import verify_provenance
+    from .provenance import verify_provenance
 
     path = Path(path)
     if not path.is_file():

@@ -59,22 +59,17 @@ import numpy as np
 from scipy import linalg, optimize, special
 from scipy.linalg import lapack
 
-from .data import TRIALS_SCHEMA
+from .metrics import check_outcomes
+from .space import AXES, X_AXES
+from .validation import check_positive_int, check_probability
 
 __all__ = [
-    "FEATURES",
     "LAPLACE_MAX_N",
     "EXACT_MAX_N",
     "GAUSSIAN_MAX_N",
     "PerformanceModel",
-    "log_loss",
-    "brier_score",
-    "expected_calibration_error",
-    "reliability_table",
 ]
 
-#: The model's inputs, in the order of an array's columns.
-FEATURES: tuple[str, ...] = ("ice", "angle_deg", "kp", "ki", "kd")
 #: Largest n fitted by the Laplace approximation with every trial in the model.
 LAPLACE_MAX_N = 1000
 #: Largest n fitted full-batch; above it the minibatch sparse path.
@@ -82,11 +77,10 @@ EXACT_MAX_N = 3000
 #: Largest n the exact Gaussian-likelihood GP accepts (its cost is cubic in n).
 GAUSSIAN_MAX_N = 5000
 
-_LOW = np.array([TRIALS_SCHEMA[f].low for f in FEATURES], dtype=float)
-_HIGH = np.array([TRIALS_SCHEMA[f].high for f in FEATURES], dtype=float)
+_LOW = np.array([X_AXES[f].low for f in AXES], dtype=float)
+_HIGH = np.array([X_AXES[f].high for f in AXES], dtype=float)
 _SPAN = _HIGH - _LOW
 _MIN_TRIALS = 10
-_P_CLIP = 1e-12  # probabilities are clipped this far from 0 and 1 in log-loss
 _ACTIVE_TOL = 1e-12  # |∇log p| and √W below this: the trial does not move the Laplace posterior
 
 # Bounds of the Laplace path's hyper-parameters, on the [0, 1]-scaled inputs: a
@@ -102,20 +96,20 @@ _LOG_OS_BOUNDS = (math.log(0.05), math.log(400.0))
 
 
 def _check_X(X, what: str = "X") -> np.ndarray:
-    """Return X as an (n, 5) float array in :data:`FEATURES` order, or raise naming the problem."""
+    """Return X as an (n, 5) float array in :data:`AXES` order, or raise naming the problem."""
     try:
         import pandas as pd
     except ImportError:  # pragma: no cover - pandas is a dependency
         pd = None
     if pd is not None and isinstance(X, pd.DataFrame):
-        missing = [f for f in FEATURES if f not in X.columns]
+        missing = [f for f in AXES if f not in X.columns]
         if missing:
             raise ValueError(
                 f"{what} lacks column(s) {', '.join(map(repr, missing))}; "
-                f"a performance model needs the columns {', '.join(FEATURES)}"
+                f"a performance model needs the columns {', '.join(AXES)}"
             )
-        frame = X.loc[:, list(FEATURES)]
-        for f in FEATURES:
+        frame = X.loc[:, list(AXES)]
+        for f in AXES:
             if not (pd.api.types.is_numeric_dtype(frame[f]) or pd.api.types.is_bool_dtype(frame[f])):
                 raise ValueError(f"{what} column {f!r} must be numeric; it has dtype {frame[f].dtype}")
         arr = frame.to_numpy(dtype=float, na_value=np.nan)
@@ -125,10 +119,10 @@ def _check_X(X, what: str = "X") -> np.ndarray:
         if arr.dtype == object or not np.issubdtype(arr.dtype, np.number) and arr.dtype != bool:
             raise ValueError(f"{what} must be numeric; got an array of dtype {arr.dtype}")
         arr = arr.astype(float)
-        if arr.ndim != 2 or arr.shape[1] != len(FEATURES):
+        if arr.ndim != 2 or arr.shape[1] != len(AXES):
             raise ValueError(
-                f"{what} must have shape (n, {len(FEATURES)}) with columns in the order "
-                f"{', '.join(FEATURES)} (or be a DataFrame with those columns); got shape {arr.shape}"
+                f"{what} must have shape (n, {len(AXES)}) with columns in the order "
+                f"{', '.join(AXES)} (or be a DataFrame with those columns); got shape {arr.shape}"
             )
         labels = None
     if arr.shape[0] == 0:
@@ -137,51 +131,21 @@ def _check_X(X, what: str = "X") -> np.ndarray:
     if bad.any():
         row, col = np.argwhere(bad)[0]
         label = labels[row] if labels is not None else row
-        raise ValueError(f"{what} must be finite; column {FEATURES[col]!r}, row {label} has {arr[row, col]!r} (NaN or inf)")
+        raise ValueError(f"{what} must be finite; column {AXES[col]!r}, row {label} has {arr[row, col]!r} (NaN or inf)")
     out = (arr < _LOW) | (arr > _HIGH)
     if out.any():
         row, col = np.argwhere(out)[0]
         label = labels[row] if labels is not None else row
-        spec = TRIALS_SCHEMA[FEATURES[col]]
+        spec = X_AXES[AXES[col]]
         raise ValueError(
-            f"{what} column {FEATURES[col]!r} must lie in [{spec.low:g}, {spec.high:g}] (the trials "
+            f"{what} column {AXES[col]!r} must lie in [{spec.low:g}, {spec.high:g}] (the trials "
             f"schema's range); row {label} has {arr[row, col]!r} {spec.hint}".rstrip()
         )
     return arr
 
 
-def _check_y(y, n: int) -> np.ndarray:
-    """Return y as a bool array of length n, or raise naming the problem."""
-    arr = np.asarray(y)
-    if arr.ndim != 1:
-        arr = arr.reshape(-1) if arr.ndim == 2 and 1 in arr.shape else arr
-    if arr.ndim != 1 or arr.shape[0] != n:
-        raise ValueError(f"y must be a 1-d array of {n} outcomes (one per row of X); got shape {np.shape(y)}")
-    if arr.dtype == bool:
-        return arr
-    try:
-        num = arr.astype(float)
-    except (TypeError, ValueError):
-        raise ValueError(f"y must be boolean or 0/1; got values of dtype {arr.dtype}") from None
-    if not np.isfinite(num).all():
-        pos = int(np.argmax(~np.isfinite(num)))
-        raise ValueError(f"y must be boolean or 0/1 and finite; row {pos} has {num[pos]!r} (NaN or inf)")
-    ok = (num == 0) | (num == 1)
-    if not ok.all():
-        pos = int(np.argmin(ok))
-        raise ValueError(f"y must be boolean or 0/1; row {pos} has {arr[pos]!r}")
-    return num == 1
-
-
 def _scale(X: np.ndarray) -> np.ndarray:
     return (X - _LOW) / _SPAN
-
-
-def _check_eta(eta: float) -> float:
-    eta = float(eta)
-    if not 0.0 < eta < 1.0:
-        raise ValueError(f"eta must lie strictly between 0 and 1; got {eta!r}")
-    return eta
 
 
 # ---------------------------------------------------------------------------
@@ -336,7 +300,7 @@ def _gpytorch_classes():
                 self, inducing, q_u, learn_inducing_locations=True)
             super().__init__(strategy)
             self.mean_module = gpytorch.means.ConstantMean()
-            self.covar_module = gpytorch.kernels.ScaleKernel(gpytorch.kernels.RBFKernel(ard_num_dims=len(FEATURES)))
+            self.covar_module = gpytorch.kernels.ScaleKernel(gpytorch.kernels.RBFKernel(ard_num_dims=len(AXES)))
 
         def forward(self, x):
             return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
@@ -347,7 +311,7 @@ def _gpytorch_classes():
         def __init__(self, x, y, likelihood):
             super().__init__(x, y, likelihood)
             self.mean_module = gpytorch.means.ConstantMean()
-            self.covar_module = gpytorch.kernels.ScaleKernel(gpytorch.kernels.RBFKernel(ard_num_dims=len(FEATURES)))
+            self.covar_module = gpytorch.kernels.ScaleKernel(gpytorch.kernels.RBFKernel(ard_num_dims=len(AXES)))
 
         def forward(self, x):
             return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
@@ -417,7 +381,7 @@ class PerformanceModel:
     ----------
     classes_ : ndarray ``[False, True]``
     n_features_in_ : int (5)
-    feature_names_in_ : ndarray of str, :data:`FEATURES`
+    feature_names_in_ : ndarray of str, :data:`AXES`
     method_ : str, ``"laplace"``, ``"variational"`` (full batch), ``"sparse_variational"`` or ``"exact_gaussian"``
     lengthscales_ : dict feature → length-scale in the feature's own units
     outputscale_ : float, the kernel's signal variance s²
@@ -439,19 +403,19 @@ class PerformanceModel:
     # -- fitting -----------------------------------------------------------
 
     def fit(self, X, y) -> "PerformanceModel":
-        """Fit p̂ to trials: X a table with :data:`FEATURES` columns (or an (n, 5) array), y the outcomes."""
+        """Fit p̂ to trials: X a table with :data:`AXES` columns (or an (n, 5) array), y the outcomes."""
         t0 = time.perf_counter()
         if self.likelihood not in ("bernoulli", "gaussian"):
             raise ValueError(f"likelihood must be 'bernoulli' or 'gaussian'; got {self.likelihood!r}")
         for name in ("n_inducing", "batch_size", "n_iter"):
             v = getattr(self, name)
-            if v is not None and (not isinstance(v, (int, np.integer)) or v < 1):
-                raise ValueError(f"{name} must be a positive integer or None; got {v!r}")
+            if v is not None:
+                check_positive_int(v, name, why="or None")
         if self.learning_rate is not None and not self.learning_rate > 0:
             raise ValueError(f"learning_rate must be positive or None; got {self.learning_rate!r}")
         Xa = _check_X(X)
         n = Xa.shape[0]
-        ya = _check_y(y, n)
+        ya = check_outcomes(y, n)
         if n < _MIN_TRIALS:
             raise ValueError(f"too few trials to fit a performance model: {n} (at least {_MIN_TRIALS} needed)")
         if ya.all() or not ya.any():
@@ -481,9 +445,9 @@ class PerformanceModel:
             else:
                 self._fit_laplace(Z, ya)
         self.classes_ = np.array([False, True])
-        self.n_features_in_ = len(FEATURES)
-        self.feature_names_in_ = np.array(FEATURES, dtype=object)
-        self.lengthscales_ = {f: float(l * s) for f, l, s in zip(FEATURES, self._ls_scaled, _SPAN)}
+        self.n_features_in_ = len(AXES)
+        self.feature_names_in_ = np.array(AXES, dtype=object)
+        self.lengthscales_ = {f: float(l * s) for f, l, s in zip(AXES, self._ls_scaled, _SPAN)}
         self.fit_time_s_ = time.perf_counter() - t0
         return self
 
@@ -493,8 +457,8 @@ class PerformanceModel:
         # p̂ returns to the base rate rather than to one half.
         mean = float(special.ndtri(np.clip(y.mean(), 0.02, 0.98)))
         lap = _Laplace(Z, ys, mean)
-        theta0 = np.array([math.log(4.0)] + [math.log(0.5)] * len(FEATURES))
-        bounds = [_LOG_OS_BOUNDS] + [_LOG_LS_BOUNDS] * len(FEATURES)
+        theta0 = np.array([math.log(4.0)] + [math.log(0.5)] * len(AXES))
+        bounds = [_LOG_OS_BOUNDS] + [_LOG_LS_BOUNDS] * len(AXES)
         max_iter = self.n_iter or 100
         bar = _progress_bar(self.progress, max_iter, "laplace L-BFGS")
         callback = (lambda _x: bar.update(1)) if bar is not None else None
@@ -545,7 +509,7 @@ class PerformanceModel:
             # are space-filling, so a subset covers X) and then move with the ELBO.
             start = x_t[np.sort(rng.choice(n, size=m, replace=False))].clone()
             model = SparseBernoulliGP(start).double()
-            model.covar_module.base_kernel.lengthscale = torch.full((1, len(FEATURES)), 0.5, dtype=torch.float64)
+            model.covar_module.base_kernel.lengthscale = torch.full((1, len(AXES)), 0.5, dtype=torch.float64)
             model.covar_module.outputscale = torch.tensor(4.0, dtype=torch.float64)
             model.mean_module.constant.data.fill_(float(special.ndtri(np.clip(y.mean(), 0.02, 0.98))))
             lik = gpytorch.likelihoods.BernoulliLikelihood().double()
@@ -596,7 +560,7 @@ class PerformanceModel:
             lik = gpytorch.likelihoods.GaussianLikelihood().double()
             lik.noise = torch.tensor(0.1, dtype=torch.float64)
             model = ExactRegressionGP(x_t, y_t, lik).double()
-            model.covar_module.base_kernel.lengthscale = torch.full((1, len(FEATURES)), 0.5, dtype=torch.float64)
+            model.covar_module.base_kernel.lengthscale = torch.full((1, len(AXES)), 0.5, dtype=torch.float64)
             model.covar_module.outputscale = torch.tensor(0.25, dtype=torch.float64)
             model.mean_module.constant.data.fill_(float(y.mean()))
             mll = gpytorch.mlls.ExactMarginalLogLikelihood(lik, model)
@@ -694,14 +658,14 @@ class PerformanceModel:
 
         Bernoulli: P[Φ(f) > η] = Φ((μ - Φ⁻¹(η)) / σ); Gaussian: P[f > η] = Φ((μ - η) / σ).
         """
-        eta = _check_eta(eta)
+        eta = check_probability(eta, "eta")
         mu, var = self.latent(X)
         threshold = special.ndtri(eta) if self.likelihood == "bernoulli" else eta
         return special.ndtr((mu - threshold) / np.sqrt(var))
 
     def in_region(self, X, eta: float = 0.8, reading: str = "mean", confidence: float = 0.95) -> np.ndarray:
         """Membership of the attainment region: ``"mean"`` p̂ ≥ η; ``"probabilistic"`` P[p̂ > η] ≥ confidence."""
-        eta = _check_eta(eta)
+        eta = check_probability(eta, "eta")
         if reading == "mean":
             return self.predict_success(X) >= eta
         if reading == "probabilistic":
@@ -713,7 +677,7 @@ class PerformanceModel:
     def score(self, X, y) -> float:
         """Accuracy of :meth:`predict` (scikit-learn's classifier convention)."""
         Xa = _check_X(X)
-        ya = _check_y(y, Xa.shape[0])
+        ya = check_outcomes(y, Xa.shape[0])
         return float(np.mean(self.predict(Xa) == ya))
 
     def __repr__(self) -> str:
@@ -727,50 +691,3 @@ class PerformanceModel:
 # ---------------------------------------------------------------------------
 # metrics of probabilistic predictions
 # ---------------------------------------------------------------------------
-
-
-def _yp(y, p):
-    ya = _check_y(y, len(np.asarray(p).reshape(-1))).astype(float)
-    pa = np.asarray(p, dtype=float).reshape(-1)
-    if not np.isfinite(pa).all() or (pa < 0).any() or (pa > 1).any():
-        raise ValueError("p must hold probabilities in [0, 1]")
-    return ya, pa
-
-
-def log_loss(y, p) -> float:
-    """Mean negative log-likelihood (nats) of outcomes y under success probabilities p."""
-    ya, pa = _yp(y, p)
-    pa = np.clip(pa, _P_CLIP, 1 - _P_CLIP)
-    return float(-np.mean(ya * np.log(pa) + (1 - ya) * np.log1p(-pa)))
-
-
-def brier_score(y, p) -> float:
-    """Mean squared difference between outcome (0/1) and success probability."""
-    ya, pa = _yp(y, p)
-    return float(np.mean((pa - ya) ** 2))
-
-
-def reliability_table(y, p, n_bins: int = 10):
-    """Equal-width bins of p: mean predicted probability, observed success rate and count per bin."""
-    import pandas as pd
-
-    ya, pa = _yp(y, p)
-    if int(n_bins) != n_bins or n_bins < 1:
-        raise ValueError(f"n_bins must be a positive integer; got {n_bins!r}")
-    n_bins = int(n_bins)
-    idx = np.minimum((pa * n_bins).astype(int), n_bins - 1)
-    count = np.bincount(idx, minlength=n_bins)
-    with np.errstate(invalid="ignore"):
-        mean_p = np.bincount(idx, weights=pa, minlength=n_bins) / count
-        rate = np.bincount(idx, weights=ya, minlength=n_bins) / count
-    edges = np.linspace(0, 1, n_bins + 1)
-    return pd.DataFrame({"bin": np.arange(n_bins), "low": edges[:-1], "high": edges[1:],
-                         "mean_predicted": mean_p, "observed_rate": rate, "count": count})
-
-
-def expected_calibration_error(y, p, n_bins: int = 10) -> float:
-    """Σ_bins (count / n) · |observed rate - mean predicted|, over equal-width bins of p."""
-    table = reliability_table(y, p, n_bins)
-    used = table["count"] > 0
-    w = table.loc[used, "count"] / table["count"].sum()
-    return float((w * (table.loc[used, "observed_rate"] - table.loc[used, "mean_predicted"]).abs()).sum())

@@ -1,90 +1,42 @@
-"""Designs over the feature-parameter space, parallel sweeps, and a resumable store.
+"""Parallel sweeps over a design, and the resumable store they write to.
 
-A *design* is a table of trials to run: the point x = (ice, angle_deg, kp, ki, kd)
-and a per-trial seed, keyed by a ``trial_id`` that hashes both, so that the same
-trial has the same id in every design and every run. :func:`run_sweep` runs the
-rows of a design that a :class:`SweepStore` does not hold yet, in local processes
-(joblib/loky) or on a ``dask.distributed`` cluster, and writes each finished chunk
-to the store as its own Parquet part, atomically; a sweep killed at any moment
-resumes where it stopped, without recomputing or duplicating a trial.
-:func:`write_provenance` records how a committed table was made.
+:func:`run_sweep` runs the rows of a design (:mod:`attainment_lite.designs`) that a
+:class:`SweepStore` does not hold yet, in local processes (joblib/loky) or on a
+``dask.distributed`` cluster, and writes each finished chunk to the store as its
+own Parquet part, atomically; a sweep killed at any moment resumes where it
+stopped, without recomputing or duplicating a trial.
 """
 
 from __future__ import annotations
 
 import contextlib
-import datetime as _dt
 import functools
 import hashlib
-import itertools
 import json
 import math
 import numbers
 import os
-import platform
 import time
 import uuid
-import warnings
 from pathlib import Path
-from types import MappingProxyType
-from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
+from typing import Callable, Iterator, Mapping
 
 import numpy as np
 
 from . import __version__
-from .data import (  # light: data imports pandas only when first used
-    OUTCOME_COLUMNS,
-    TRIALS_SCHEMA,
-    _LazyModule,
-    atomic_write_parquet,
-    check_seed,
-    save_trials,
-    validate_trials,
-)
+from .atomic import TEMP_PREFIX, atomic_write_text
+from .data import OUTCOME_COLUMNS, TRIALS_SCHEMA, atomic_write_parquet, save_trials, validate_trials
+from .designs import check_design
+from .lazy import LazyModule
+from .provenance import utc_timestamp
+from .space import AXES
+from .validation import check_positive_int
 
 # Worker processes import this module to run chunks; pandas is loaded only by
 # the functions that build and join tables, so workers never pay for it.
-pd = _LazyModule("pandas")
+pd = LazyModule("pandas")
 
-__all__ = [
-    "DESIGN_SPACE",
-    "AXES",
-    "DESIGN_COLUMNS",
-    "TrialError",
-    "make_trial_ids",
-    "grid_design",
-    "sobol_design",
-    "lhs_design",
-    "points_design",
-    "run_sweep",
-    "SweepStore",
-    "write_provenance",
-    "verify_provenance",
-]
-
-#: The paper's feature-parameter space X, axis -> closed range ``(low, high)``.
-#:
-#: - ``ice``: 0 or 1, whether the ramp carries the low-friction patch (discrete).
-#: - ``angle_deg``: ramp inclination in degrees, [0, 30].
-#: - ``kp``: proportional gain, dimensionless (the PID acts on the wheel-speed
-#:   error normalised by the set-point), [0.01, 2].
-#: - ``ki``: integral gain on the normalised error, per second, [0, 0.05].
-#: - ``kd``: derivative gain on the normalised error, in seconds, [0, 0.01].
-#:
-#: Read-only; pass a modified copy as ``space=`` to the design functions.
-DESIGN_SPACE: Mapping[str, tuple[float, float]] = MappingProxyType({
-    "ice": (0, 1),
-    "angle_deg": (0.0, 30.0),
-    "kp": (0.01, 2.0),
-    "ki": (0.0, 0.05),
-    "kd": (0.0, 0.01),
-})
-
-#: The axes of a point x, in the order a runner takes them.
-AXES: tuple[str, ...] = ("ice", "angle_deg", "kp", "ki", "kd")
-
-#: Columns of a design table, in order.
-DESIGN_COLUMNS: tuple[str, ...] = ("trial_id",) + AXES + ("seed",)
+__all__ = ["TrialError", "run_sweep", "SweepStore"]
 
 _RESULT_COLUMNS: tuple[str, ...] = ("trial_id",) + OUTCOME_COLUMNS + ("wall_s",)
 
@@ -96,364 +48,9 @@ _MAX_AUTO_CHUNK = 8
 # times still balance across workers.
 _CHUNKS_PER_WORKER = 16
 
-_TRIAL_ID_SCHEME = "attainment_lite.trial/v1"
-_TRIAL_ID_HEX = 16  # 64 bits: a collision among a million trials has odds ~3e-8
-
 
 class TrialError(RuntimeError):
     """A runner raised on one trial; the message names the trial and its inputs."""
-
-
-# --------------------------------------------------------------------------- ids
-
-
-def make_trial_ids(frame: pd.DataFrame) -> pd.Series:
-    """Stable ids for the trials in ``frame``: a hash of the inputs and seed.
-
-    The id is the first 16 hex digits of the SHA-1 of the exact inputs
-    (floats by their hexadecimal form), so it is the same on every machine and
-    in every design that contains the trial, and changes if any input changes
-    by one ulp.
-
-    Parameters
-    ----------
-    frame : pandas.DataFrame
-        With columns ``ice``, ``angle_deg``, ``kp``, ``ki``, ``kd``, ``seed``.
-
-    Returns
-    -------
-    pandas.Series of str
-        Indexed like ``frame``.
-    """
-    missing = [c for c in AXES + ("seed",) if c not in frame.columns]
-    if missing:
-        raise ValueError(f"make_trial_ids needs column(s) {', '.join(missing)}")
-    ice = frame["ice"].to_numpy()
-    floats = [frame[c].to_numpy(dtype="float64") for c in AXES[1:]]
-    seed = frame["seed"].to_numpy()
-    ids = []
-    for i in range(len(frame)):
-        key = "|".join(
-            [_TRIAL_ID_SCHEME, str(int(ice[i]))]
-            + [float(col[i]).hex() for col in floats]
-            + [str(int(seed[i]))]
-        )
-        ids.append(hashlib.sha1(key.encode()).hexdigest()[:_TRIAL_ID_HEX])
-    return pd.Series(ids, index=frame.index, name="trial_id", dtype="str")
-
-
-# ----------------------------------------------------------------------- checks
-
-
-def _check_positive_int(value, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{name} must be a positive integer; got {value!r}")
-    return int(value)
-
-
-def _check_space(space: Mapping[str, Sequence[float]]) -> dict[str, tuple[float, float]]:
-    if not isinstance(space, Mapping):
-        raise TypeError(f"space must be a mapping axis -> (low, high); got {type(space).__name__}")
-    if set(space) != set(AXES):
-        raise ValueError(f"space must have exactly the axes {', '.join(AXES)}; got {', '.join(map(str, space))}")
-    out = {}
-    for axis in AXES:
-        try:
-            lo, hi = (float(v) for v in space[axis])
-        except (TypeError, ValueError):
-            raise ValueError(f"space[{axis!r}] must be a pair (low, high); got {space[axis]!r}") from None
-        spec = TRIALS_SCHEMA[axis]
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-            raise ValueError(f"space[{axis!r}] must be finite with low <= high; got {(lo, hi)}")
-        if lo < spec.low or hi > spec.high:
-            raise ValueError(
-                f"space[{axis!r}] = {(lo, hi)} leaves the trials schema's range "
-                f"[{spec.low:g}, {spec.high:g}]"
-            )
-        if axis == "ice" and not {lo, hi} <= {0.0, 1.0}:
-            raise ValueError(f"space['ice'] must be (0, 1), (0, 0) or (1, 1); got {(lo, hi)}")
-        out[axis] = (lo, hi)
-    return out
-
-
-def _check_value(axis: str, value, space: Mapping[str, tuple[float, float]], where: str) -> float:
-    lo, hi = space[axis]
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-        raise ValueError(f"{where} must be a finite number; got {value!r}")
-    if axis == "ice" and value not in (0, 1):
-        raise ValueError(f"{where} must be 0 or 1 (ice patch absent or present); got {value!r}")
-    if not lo <= value <= hi:
-        hint = f" {TRIALS_SCHEMA[axis].hint}" if TRIALS_SCHEMA[axis].hint else ""
-        raise ValueError(f"{where} must lie in [{lo:g}, {hi:g}]; got {value!r}{hint}")
-    return float(value)
-
-
-def _check_fixed(fixed, space) -> dict[str, float]:
-    if fixed is None:
-        return {}
-    if not isinstance(fixed, Mapping):
-        raise TypeError(f"fixed must be a mapping axis -> value; got {type(fixed).__name__}")
-    unknown = [k for k in fixed if k not in AXES]
-    if unknown:
-        raise ValueError(
-            f"fixed has unknown axis {', '.join(repr(k) for k in unknown)}; axes are {', '.join(AXES)}"
-        )
-    return {k: _check_value(k, v, space, f"fixed[{k!r}]") for k, v in fixed.items()}
-
-
-# ---------------------------------------------------------------------- designs
-
-
-def _finish_design(points: pd.DataFrame, seed_seq: np.random.SeedSequence, n_repeats: int) -> pd.DataFrame:
-    """Repeat each point, attach per-trial seeds and ids, type and check the table."""
-    n_repeats = _check_positive_int(n_repeats, "n_repeats")
-    rows = points.loc[points.index.repeat(n_repeats)].reset_index(drop=True)
-    # 32-bit trial seeds fit every RNG the trial may feed (numpy, PyBullet);
-    # a repeated x gets distinct seeds with overwhelming probability, and the
-    # uniqueness check below catches the rest.
-    rows["seed"] = seed_seq.generate_state(len(rows), dtype=np.uint32).astype(np.int64)
-    rows.insert(0, "trial_id", make_trial_ids(rows))
-    design = validate_trials(rows[list(DESIGN_COLUMNS)], require_outcome=False)
-    return design
-
-
-def _unit_to_space(u: np.ndarray, axes: Sequence[str], space) -> dict[str, np.ndarray]:
-    cols = {}
-    for j, axis in enumerate(axes):
-        lo, hi = space[axis]
-        if axis == "ice":
-            # Threshold a coordinate at 0.5: both classes come out equally often
-            # (exactly, for Sobol with n a power of two and for LHS with n even).
-            cols[axis] = np.where(u[:, j] >= 0.5, hi, lo).astype(np.int8)
-        else:
-            cols[axis] = np.clip(lo + u[:, j] * (hi - lo), lo, hi)
-    return cols
-
-
-def _sampled_design(kind: str, n, seed, fixed, n_repeats, space) -> pd.DataFrame:
-    from scipy.stats import qmc
-
-    n = _check_positive_int(n, "n")
-    seed = check_seed(seed)
-    space = _check_space(space)
-    fixed = _check_fixed(fixed, space)
-    free = [a for a in AXES if a not in fixed]
-    # Independent streams: one scrambles the sampler, one draws trial seeds.
-    sample_ss, trial_ss = np.random.SeedSequence(seed).spawn(2)
-    cols: dict[str, np.ndarray] = {}
-    if free:
-        rng = np.random.default_rng(sample_ss)
-        if kind == "sobol":
-            sampler = qmc.Sobol(d=len(free), scramble=True, rng=rng)
-            with warnings.catch_warnings():
-                # n need not be a power of two: the first n points of the
-                # sequence are still a valid (if less balanced) design.
-                warnings.filterwarnings("ignore", message=".*balance properties.*")
-                u = sampler.random(n)
-        else:
-            u = qmc.LatinHypercube(d=len(free), scramble=True, rng=rng).random(n)
-        cols.update(_unit_to_space(u, free, space))
-    for axis, value in fixed.items():
-        cols[axis] = np.full(n, value, dtype=np.int8 if axis == "ice" else np.float64)
-    points = pd.DataFrame({a: cols[a] for a in AXES})
-    return _finish_design(points, trial_ss, n_repeats)
-
-
-def sobol_design(
-    n: int,
-    seed: int,
-    *,
-    fixed: Mapping[str, float] | None = None,
-    n_repeats: int = 1,
-    space: Mapping[str, Sequence[float]] = DESIGN_SPACE,
-) -> pd.DataFrame:
-    """A scrambled Sobol design: ``n`` space-filling points of X, seeded.
-
-    The free axes are the coordinates of a scrambled Sobol sequence scaled to
-    ``space``; ``ice`` comes from one coordinate thresholded at 0.5, so both
-    classes appear equally often (exactly so when ``n`` is a power of two).
-    The first ``n`` points of a design are the same for every larger ``n``.
-
-    Parameters
-    ----------
-    n : int
-        Number of distinct points x; the design has ``n * n_repeats`` rows.
-    seed : int
-        Seeds the scrambling and, through an independent stream, the trials.
-    fixed : mapping, optional
-        Axes pinned to one value, e.g. ``{"kp": 1.0}`` for the paper's Ki/Kd
-        slices; the other axes are sampled.
-    n_repeats : int, default 1
-        Trials per point, with different seeds (the simulator's noise).
-    space : mapping, default DESIGN_SPACE
-        Ranges of the axes; must lie inside the trials schema.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns :data:`DESIGN_COLUMNS`; repeats of a point are adjacent.
-    """
-    return _sampled_design("sobol", n, seed, fixed, n_repeats, space)
-
-
-def lhs_design(
-    n: int,
-    seed: int,
-    *,
-    fixed: Mapping[str, float] | None = None,
-    n_repeats: int = 1,
-    space: Mapping[str, Sequence[float]] = DESIGN_SPACE,
-) -> pd.DataFrame:
-    """A Latin-hypercube design: each free axis stratified into ``n`` bins.
-
-    ``ice`` comes from a stratified coordinate thresholded at 0.5, so the two
-    classes differ in count by at most one. Parameters and return as in
-    :func:`sobol_design`.
-    """
-    return _sampled_design("lhs", n, seed, fixed, n_repeats, space)
-
-
-def grid_design(
-    axes: Mapping[str, int | Sequence[float]],
-    seed: int,
-    *,
-    fixed: Mapping[str, float] | None = None,
-    n_repeats: int = 1,
-    space: Mapping[str, Sequence[float]] = DESIGN_SPACE,
-) -> pd.DataFrame:
-    """A full-factorial grid over some axes, the others pinned.
-
-    Parameters
-    ----------
-    axes : mapping
-        Axis -> either a count ``k >= 2`` (``k`` evenly spaced values over the
-        axis's range; for ``ice`` the count must be 2, giving 0 and 1) or a
-        sequence of explicit values inside the range.
-    seed : int
-        Seeds the per-trial seeds.
-    fixed : mapping, optional
-        Axis -> one value, for every axis not in ``axes``. Each axis must be in
-        exactly one of ``axes`` and ``fixed``.
-    n_repeats : int, default 1
-        Trials per grid point, with different seeds.
-    space : mapping, default DESIGN_SPACE
-        Ranges the values must lie in.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns :data:`DESIGN_COLUMNS`, the grid in row-major order over
-        :data:`AXES` (``ice`` varies slowest).
-
-    Examples
-    --------
-    Kp against angle, with and without ice, at Ki = Kd = 0:
-
-    >>> d = grid_design({"ice": 2, "angle_deg": 7, "kp": 5}, seed=0,
-    ...                 fixed={"ki": 0.0, "kd": 0.0})
-    >>> len(d)
-    70
-    """
-    seed = check_seed(seed)
-    space = _check_space(space)
-    if not isinstance(axes, Mapping):
-        raise TypeError(f"axes must be a mapping axis -> count or values; got {type(axes).__name__}")
-    unknown = [k for k in axes if k not in AXES]
-    if unknown:
-        raise ValueError(f"axes has unknown axis {', '.join(repr(k) for k in unknown)}; axes are {', '.join(AXES)}")
-    fixed = _check_fixed(fixed, space)
-    both = [a for a in AXES if a in axes and a in fixed]
-    if both:
-        raise ValueError(f"axis {', '.join(repr(a) for a in both)} is both in axes and fixed; give it once")
-    neither = [a for a in AXES if a not in axes and a not in fixed]
-    if neither:
-        raise ValueError(
-            f"axis {', '.join(repr(a) for a in neither)} has no values; "
-            "give a count or values in axes, or one value in fixed"
-        )
-    values: dict[str, np.ndarray] = {}
-    for axis in AXES:
-        if axis in fixed:
-            values[axis] = np.array([fixed[axis]])
-            continue
-        spec = axes[axis]
-        lo, hi = space[axis]
-        if isinstance(spec, numbers.Integral) and not isinstance(spec, bool):
-            if axis == "ice":
-                if spec != 2 or lo == hi:
-                    raise ValueError(
-                        f"axes['ice'] as a count must be 2 (ice absent and present) within "
-                        f"space {space['ice']}; got {spec!r}; give values such as [0] instead"
-                    )
-                values[axis] = np.array([0.0, 1.0])
-            else:
-                if spec < 2:
-                    raise ValueError(
-                        f"axes[{axis!r}] as a count must be at least 2; got {spec!r} "
-                        f"(pin one value with fixed={{{axis!r}: value}})"
-                    )
-                values[axis] = np.linspace(lo, hi, int(spec))
-        elif isinstance(spec, (str, bytes)) or not isinstance(spec, Iterable):
-            raise ValueError(f"axes[{axis!r}] must be a count or a sequence of values; got {spec!r}")
-        else:
-            vals = [_check_value(axis, v, space, f"axes[{axis!r}] value") for v in spec]
-            if not vals:
-                raise ValueError(f"axes[{axis!r}] must hold at least one value")
-            values[axis] = np.array(vals, dtype=np.float64)
-    grid = list(itertools.product(*(values[a] for a in AXES)))
-    points = pd.DataFrame(grid, columns=list(AXES))
-    points["ice"] = points["ice"].astype(np.int8)
-    return _finish_design(points, np.random.SeedSequence(seed), n_repeats)
-
-
-def points_design(
-    points: pd.DataFrame,
-    seed: int,
-    *,
-    n_repeats: int = 1,
-    space: Mapping[str, Sequence[float]] = DESIGN_SPACE,
-) -> pd.DataFrame:
-    """A design from given points x, e.g. the fixes to re-simulate.
-
-    Parameters
-    ----------
-    points : pandas.DataFrame
-        Columns ``ice``, ``angle_deg``, ``kp``, ``ki``, ``kd``; other columns
-        are ignored.
-    seed : int
-        Seeds the per-trial seeds.
-    n_repeats : int, default 1
-        Trials per point, with different seeds.
-    space : mapping, default DESIGN_SPACE
-        Ranges the points must lie in.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns :data:`DESIGN_COLUMNS`, points in the given order.
-    """
-    seed = check_seed(seed)
-    space = _check_space(space)
-    if not isinstance(points, pd.DataFrame):
-        raise TypeError(f"points must be a pandas DataFrame; got {type(points).__name__}")
-    missing = [a for a in AXES if a not in points.columns]
-    if missing:
-        raise ValueError(f"points is missing column(s) {', '.join(missing)}")
-    pts = validate_trials(
-        points[list(AXES)].assign(trial_id=[f"p{i}" for i in range(len(points))], seed=0),
-        require_outcome=False,
-    )[list(AXES)].reset_index(drop=True)
-    for axis in AXES:
-        lo, hi = space[axis]
-        col = pts[axis].to_numpy()
-        bad = (col < lo) | (col > hi)
-        if bad.any():
-            pos = int(np.argmax(bad))
-            raise ValueError(
-                f"{axis} must lie in [{lo:g}, {hi:g}] (the design space); "
-                f"row {points.index[pos]} has {col[pos]!r}"
-            )
-    return _finish_design(pts, np.random.SeedSequence(seed), n_repeats)
 
 
 def _design_hash(design: pd.DataFrame) -> str:
@@ -463,31 +60,6 @@ def _design_hash(design: pd.DataFrame) -> str:
         h.update(tid.encode())
         h.update(b"\n")
     return h.hexdigest()
-
-
-def _check_design(design) -> pd.DataFrame:
-    if not isinstance(design, pd.DataFrame):
-        raise TypeError(f"design must be a pandas DataFrame; got {type(design).__name__}")
-    present = [c for c in OUTCOME_COLUMNS + ("wall_s",) if c in design.columns]
-    if present:
-        raise ValueError(
-            f"design already has outcome column(s) {', '.join(present)}; "
-            "pass only the design columns (e.g. design[list(DESIGN_COLUMNS)])"
-        )
-    design = validate_trials(design, require_outcome=False)
-    if "seed" not in design.columns:
-        raise ValueError("design is missing column 'seed' (a sweep needs a seed per trial)")
-    expected = make_trial_ids(design)
-    bad = (expected != design["trial_id"]).to_numpy()
-    if bad.any():
-        pos = int(np.argmax(bad))
-        raise ValueError(
-            f"trial_id must be make_trial_ids() of the row's inputs and seed; row "
-            f"{design.index[pos]} has {design['trial_id'].iloc[pos]!r}, expected "
-            f"{expected.iloc[pos]!r} (inputs edited after the design was made?)"
-        )
-    return design
-
 
 # ------------------------------------------------------------------------ runs
 
@@ -656,7 +228,7 @@ def run_sweep(
     client : distributed.Client, optional
         Run the chunks on this dask cluster instead.
     chunk_size : int, optional
-        Trials per task. Default: at most 8, and small enough for eight tasks
+        Trials per task. Default: at most 8, and small enough for 16 tasks
         per worker (trial times vary several-fold across X).
     progress : bool, default True
         Show a tqdm progress bar over trials.
@@ -675,7 +247,7 @@ def run_sweep(
     ValueError
         If the store was made for another design or runner.
     """
-    design = _check_design(design)
+    design = check_design(design)
     runner = _default_runner() if runner is None else runner
     if not callable(runner):
         raise TypeError(f"runner must be callable; got {type(runner).__name__}")
@@ -689,7 +261,7 @@ def run_sweep(
     else:
         n_workers = max(1, sum(client.nthreads().values()))
     if chunk_size is not None:
-        chunk_size = _check_positive_int(chunk_size, "chunk_size")
+        chunk_size = check_positive_int(chunk_size, "chunk_size")
     if store is not None and not isinstance(store, SweepStore):
         store = SweepStore(store)
 
@@ -729,26 +301,7 @@ def run_sweep(
             outcomes = _empty_trials()
     return _assemble(design, outcomes)
 
-
 # ----------------------------------------------------------------------- store
-
-
-def _utc_now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".tmp-{uuid.uuid4().hex}{path.suffix}"
-    try:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 class SweepStore:
@@ -845,7 +398,7 @@ class SweepStore:
         if not self.path.is_dir():
             return []
         removed = []
-        for p in self.path.glob(".tmp-*"):
+        for p in self.path.glob(f"{TEMP_PREFIX}*"):
             p.unlink(missing_ok=True)
             removed.append(p)
         return removed
@@ -867,7 +420,7 @@ class SweepStore:
         """
         df = self.read()
         if design is not None:
-            design = _check_design(design)
+            design = check_design(design)
             df = _assemble(design, df)
         return save_trials(df.reset_index(drop=True), out_path)
 
@@ -887,13 +440,13 @@ class SweepStore:
         if manifest is None:
             if self.part_paths():
                 raise ValueError(f"store {self.path} has parts but no {self.MANIFEST}; it is not a sweep store")
-            _atomic_write_text(self.path / self.MANIFEST, json.dumps({
+            atomic_write_text(self.path / self.MANIFEST, json.dumps({
                 "format": 1,
                 "design_sha256": digest,
                 "n_trials": int(len(design)),
                 "runner": runner,
                 "package_version": __version__,
-                "created_utc": _utc_now(),
+                "created_utc": utc_timestamp(),
             }, indent=2) + "\n")
             return
         if manifest.get("design_sha256") != digest:
@@ -929,140 +482,3 @@ class SweepStore:
                 fcntl.flock(fd, fcntl.LOCK_UN)
         finally:
             os.close(fd)
-
-
-# ------------------------------------------------------------------ provenance
-
-
-def _sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def _provenance_path(parquet_path: Path) -> Path:
-    return parquet_path.with_name(parquet_path.name + ".provenance.json")
-
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"provenance arguments must be JSON-serialisable; got {type(obj).__name__}")
-
-
-def _pybullet_version() -> str | None:
-    # Read from the installed metadata rather than importing PyBullet (slow,
-    # and it prints a banner).
-    from importlib import metadata
-
-    try:
-        return metadata.version("pybullet")
-    except metadata.PackageNotFoundError:
-        return None
-
-
-def _n_rows(path: Path) -> int | None:
-    """Rows of a Parquet file; ``None`` for other files (a model checkpoint has no rows)."""
-    if path.suffix != ".parquet":
-        return None
-    import pyarrow.parquet as pq
-
-    return int(pq.read_metadata(path).num_rows)
-
-
-def write_provenance(
-    parquet_path: str | os.PathLike,
-    *,
-    generator: str,
-    arguments: Mapping[str, Any],
-    seed: int | None,
-) -> Path:
-    """Write the sidecar ``<file>.provenance.json`` saying how a file was made.
-
-    Parameters
-    ----------
-    parquet_path : path-like
-        The data file, already written.
-    generator : str
-        What made it: a dotted function name or a make target
-        (``"attainment_lite.sweep.run_sweep"``, ``"make data/trials.parquet"``).
-    arguments : mapping
-        The generator's arguments, JSON-serialisable.
-    seed : int or None
-        The seed the data was made with.
-
-    Returns
-    -------
-    pathlib.Path
-        The sidecar's path. It holds the generator, arguments, seed, the
-        package, PyBullet and Python versions, the row count (Parquet files), the UTC time
-        and the file's SHA-256.
-    """
-    path = Path(parquet_path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no data file at {path}")
-    if not isinstance(generator, str) or not generator:
-        raise ValueError(f"generator must be a non-empty string; got {generator!r}")
-    if not isinstance(arguments, Mapping):
-        raise TypeError(f"arguments must be a mapping; got {type(arguments).__name__}")
-    if seed is not None:
-        seed = check_seed(seed)
-    record = {
-        "file": path.name,
-        "generator": generator,
-        "arguments": dict(arguments),
-        "seed": seed,
-        "package": "attainment_lite",
-        "package_version": __version__,
-        "pybullet_version": _pybullet_version(),
-        "python_version": platform.python_version(),
-        "n_rows": _n_rows(path),
-        "created_utc": _utc_now(),
-        "sha256": _sha256_file(path),
-    }
-    text = json.dumps(record, indent=2, default=_json_default) + "\n"
-    out = _provenance_path(path)
-    _atomic_write_text(out, text)
-    return out
-
-
-def verify_provenance(parquet_path: str | os.PathLike) -> dict:
-    """Check a data file against its provenance sidecar.
-
-    Returns
-    -------
-    dict
-        The sidecar's record.
-
-    Raises
-    ------
-    FileNotFoundError
-        If the file or its sidecar is missing.
-    ValueError
-        If the file's SHA-256 (or row count) differs from the record: the file
-        changed after it was made; regenerate it with the recorded generator.
-    """
-    path = Path(parquet_path)
-    side = _provenance_path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"no data file at {path}")
-    if not side.is_file():
-        raise FileNotFoundError(f"no provenance sidecar {side.name} beside {path}")
-    record = json.loads(side.read_text(encoding="utf-8"))
-    actual = _sha256_file(path)
-    if record.get("sha256") != actual:
-        raise ValueError(
-            f"{path.name} has sha256 {actual[:12]}..., its provenance records "
-            f"{str(record.get('sha256'))[:12]}...; the file changed after it was made "
-            f"(regenerate with {record.get('generator')!r})"
-        )
-    n = _n_rows(path)
-    if record.get("n_rows") != n:
-        raise ValueError(f"{path.name} has {n} rows, its provenance records {record.get('n_rows')}")
-    return record

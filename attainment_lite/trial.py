@@ -29,14 +29,15 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .controller import PIDGains, WheelSpeedPID, check_gains
-from .data import FAILURE_REASONS, check_seed
-from .world import (_AXLE_HEIGHT_M, _WHEEL_XY_M, MAX_BUILD_ANGLE_DEG, World, WorldConfig, build_world,
+from .data import FAILURE_REASONS
+from .validation import check_positive_int, check_real, check_seed
+from .world import (AXLE_HEIGHT_M, WHEEL_XY_M, MAX_BUILD_ANGLE_DEG, World, WorldConfig, build_world,
                     check_angle_deg, check_ice)
 
 __all__ = ["FAILURE_REASONS", "TrialConfig", "TrialResult", "run_trial", "trial_step_rates"]
 
 # Husky wheel-centre offsets from the footprint frame (URDF joint origins).
-_WHEEL_X, _WHEEL_Y = float(_WHEEL_XY_M[0, 0]), float(_WHEEL_XY_M[0, 1])
+_WHEEL_X, _WHEEL_Y = float(WHEEL_XY_M[0, 0]), float(WHEEL_XY_M[0, 1])
 
 # FAILURE_REASONS (the possible values of TrialResult.failure_reason, "none" iff
 # success) is defined once, in the trials-table schema of attainment_lite.data.
@@ -89,15 +90,11 @@ class TrialConfig:
 
     def __post_init__(self) -> None:
         def num(name, lo, hi):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"{name} must be a finite number in [{lo}, {hi}]; got {v!r}")
+            check_real(getattr(self, name), name, low=lo, high=hi)
 
         num("time_limit_s", 0.1, 600.0)
         for name in ("physics_hz", "control_hz", "solver_iterations"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 1:
-                raise ValueError(f"{name} must be a positive integer; got {v!r}")
+            check_positive_int(getattr(self, name), name)
         if self.physics_hz < 60 or self.physics_hz > 10000:
             raise ValueError(f"physics_hz must lie in [60, 10000]; got {self.physics_hz}")
         if self.physics_hz % self.control_hz:
@@ -250,7 +247,7 @@ def _simulate(world: World, pid: WheelSpeedPID, tc: TrialConfig, *, record: bool
                     reason = "flipped"
                     break
                 # wheel centres' lateral positions (offsets x, ±y, axle height z)
-                cz = y + _AXLE_HEIGHT_M * r12
+                cz = y + AXLE_HEIGHT_M * r12
                 if (abs(cz + _WHEEL_X * r10 + _WHEEL_Y * r11) > half_w
                         or abs(cz + _WHEEL_X * r10 - _WHEEL_Y * r11) > half_w
                         or abs(cz - _WHEEL_X * r10 + _WHEEL_Y * r11) > half_w
@@ -401,10 +398,8 @@ def trial_step_rates(seed: int = 0, n_steps: int = 1200, *, angle_deg: float = 0
     import pybullet as p
 
     seed = check_seed(seed)
-    if not isinstance(n_steps, (int, np.integer)) or n_steps < 10:
-        raise ValueError(f"n_steps must be an integer >= 10; got {n_steps!r}")
-    if not isinstance(repeats, (int, np.integer)) or repeats < 1:
-        raise ValueError(f"repeats must be a positive integer; got {repeats!r}")
+    check_positive_int(n_steps, "n_steps", minimum=10)
+    check_positive_int(repeats, "repeats")
     wc = WorldConfig() if world is None else world
     tc = TrialConfig(time_limit_s=max(600.0, n_steps / 240)) if config is None else config
 

@@ -1,6 +1,6 @@
 """Beta-VAE on the on-board camera images: model, training, encoding, traversals, latent choice.
 
-The paper (Smith & Ramamoorthy, §IV) learns its features with a Beta-VAE: latent
+The paper (Smith & Ramamoorthy, §III-A) learns its features with a Beta-VAE: latent
 dimension 32, β = 20, five convolutional layers with batch normalisation, ReLU and
 dropout 0.5 in encoder and decoder.  One latent is then picked for ice and one for
 the ramp's steepness.  Here the pick is automatic, by the mutual information between
@@ -14,7 +14,6 @@ torch is imported with this module; the rest of the package does not need it.
 
 from __future__ import annotations
 
-import math
 import os
 import pickle
 import time
@@ -26,9 +25,12 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from .atomic import atomic_write
+from .validation import check_positive_int, check_real
+
 __all__ = ["BetaVAE", "train_vae", "encode", "decode", "traverse", "save_checkpoint", "load_checkpoint",
            "collapsed_latents", "mutual_information_matrix", "choose_latents", "by_hand",
-           "check_latent_index", "ice_accuracy", "angle_fit", "CHECKPOINT_FORMAT", "IMAGE_SIZE"]
+           "check_latent_index", "CHECKPOINT_FORMAT", "IMAGE_SIZE"]
 
 #: Tag stored in every checkpoint, checked on load.
 CHECKPOINT_FORMAT = "attainment_lite.vae.BetaVAE/1"
@@ -65,12 +67,9 @@ class BetaVAE(nn.Module):
     def __init__(self, latent_dim: int = 32, beta: float = 20.0, dropout: float = 0.5,
                  recon: str = "bernoulli", dropout_layers: str = "all"):
         super().__init__()
-        if isinstance(latent_dim, bool) or not isinstance(latent_dim, (int, np.integer)) or latent_dim < 1:
-            raise ValueError(f"latent_dim must be a positive integer; got {latent_dim!r}")
-        if not (isinstance(beta, (int, float)) and math.isfinite(beta) and beta >= 0):
-            raise ValueError(f"beta must be a finite number >= 0; got {beta!r}")
-        if not (isinstance(dropout, (int, float)) and 0.0 <= dropout < 1.0):
-            raise ValueError(f"dropout must lie in [0, 1); got {dropout!r}")
+        check_positive_int(latent_dim, "latent_dim")
+        check_real(beta, "beta", low=0.0)
+        check_real(dropout, "dropout", low=0.0, high=1.0, high_open=True)
         if recon not in ("bernoulli", "gaussian"):
             raise ValueError(f"recon must be 'bernoulli' or 'gaussian'; got {recon!r}")
         if dropout_layers not in ("all", "ends"):
@@ -218,10 +217,8 @@ def train_vae(images, *, epochs: int, batch_size: int = 64, lr: float = 1e-3, se
         ``recon``, ``kl`` (means over the epoch's batches, per image) and
         ``seconds`` (cumulative).
     """
-    if isinstance(epochs, bool) or not isinstance(epochs, (int, np.integer)) or epochs < 1:
-        raise ValueError(f"epochs must be a positive integer; got {epochs!r}")
-    if isinstance(batch_size, bool) or not isinstance(batch_size, (int, np.integer)) or batch_size < 2:
-        raise ValueError(f"batch_size must be an integer >= 2 (batch norm needs 2 images); got {batch_size!r}")
+    check_positive_int(epochs, "epochs")
+    check_positive_int(batch_size, "batch_size", minimum=2, why="batch norm needs 2 images")
     if not (isinstance(lr, (int, float)) and lr > 0):
         raise ValueError(f"lr must be a positive number; got {lr!r}")
     if isinstance(beta_warmup_epochs, bool) or not isinstance(beta_warmup_epochs, (int, np.integer)) \
@@ -361,10 +358,8 @@ def save_checkpoint(model: BetaVAE, path: str | os.PathLike, *, meta: dict | Non
     state = {k: v.detach().cpu() for k, v in model.state_dict().items()}
     blob = {"format": CHECKPOINT_FORMAT, "config": model.config(), "state_dict": state,
             "meta": _plain(dict(meta or {}))}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(blob, tmp)
-    os.replace(tmp, path)
+    with atomic_write(path, "wb") as fh:
+        torch.save(blob, fh)
     return path
 
 
@@ -567,65 +562,3 @@ def by_hand(latent_dim: int = 32, **indices) -> dict:
             continue
         out[factor] = check_latent_index(i, latent_dim, f"the latent for {factor!r}")
     return out
-
-
-# ---------------------------------------------------------------------------------------------
-# evaluation of a chosen latent
-
-
-def _one_column(x, name: str) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.ndim == 2 and x.shape[1] == 1:
-        x = x[:, 0]
-    if x.ndim != 1 or not np.all(np.isfinite(x)):
-        raise ValueError(f"{name} must be one finite latent per image (1-D); got shape {x.shape}")
-    return x
-
-
-def ice_accuracy(z_ice, ice, *, cv: int = 5, seed: int = 0) -> float:
-    """Cross-validated accuracy of a logistic threshold on the one ice latent.
-
-    Stratified ``cv``-fold; each fold's classifier is fitted on the other folds only,
-    so the number is a held-out accuracy.  The classifier is the ice read-out of
-    :class:`attainment_lite.features.LatentReadout`.
-    """
-    from sklearn.model_selection import StratifiedKFold, cross_val_score
-
-    from .features import ice_classifier
-
-    x = _one_column(z_ice, "z_ice")
-    y = np.asarray(ice).astype(int)
-    if len(y) != len(x) or not set(np.unique(y)) <= {0, 1}:
-        raise ValueError("ice must be 0/1 with one value per row of z_ice")
-    folds = StratifiedKFold(n_splits=cv, shuffle=True, random_state=seed)
-    scores = cross_val_score(ice_classifier(), x[:, None], y, cv=folds, scoring="accuracy")
-    return float(scores.mean())
-
-
-def angle_fit(z_angle, angle, *, method: str = "isotonic", test_size: float = 0.25, seed: int = 0) -> dict:
-    """Held-out fit of the angle from its one latent.
-
-    ``method="linear"`` is the paper's linear feature map; ``"isotonic"`` a monotone
-    fit (the latent need not be linear in degrees); both are the angle read-outs of
-    :class:`attainment_lite.features.LatentReadout`.  Fitted on a random
-    ``1 − test_size`` share, scored on the rest.
-
-    Returns
-    -------
-    dict
-        ``r2``, ``mae_deg`` on the held-out share, ``method``, ``n_test``.
-    """
-    from sklearn.metrics import mean_absolute_error, r2_score
-    from sklearn.model_selection import train_test_split
-
-    from .features import angle_regressor
-
-    x = _one_column(z_angle, "z_angle")
-    y = np.asarray(angle, dtype=float)
-    if y.shape != x.shape:
-        raise ValueError(f"angle must have one value per row of z_angle ({len(x)}); got shape {y.shape}")
-    regressor = angle_regressor(method, name="method")
-    xtr, xte, ytr, yte = train_test_split(x[:, None], y, test_size=test_size, random_state=seed)
-    pred = regressor.fit(xtr, ytr).predict(xte)
-    return {"r2": float(r2_score(yte, pred)), "mae_deg": float(mean_absolute_error(yte, pred)),
-            "method": method, "n_test": int(len(yte))}

@@ -48,7 +48,7 @@ class RegionSlicer(w.VBox):
 
     def __init__(self, model, trials=None, x_axis="angle_deg", y_axis="kp", values=None, eta=0.8,
                  resolution=50):
-        from .sweep import AXES, DESIGN_SPACE
+        from .space import AXES, DESIGN_SPACE
 
         if x_axis not in AXES or y_axis not in AXES or x_axis == y_axis:
             raise ValueError(f"x_axis and y_axis must be two different names of {AXES}; got {x_axis!r}, {y_axis!r}")

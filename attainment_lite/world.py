@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .validation import check_real
+
 __all__ = [
     "WorldConfig",
     "World",
@@ -39,6 +41,8 @@ __all__ = [
     "onboard_camera_pose",
     "render",
     "WHEEL_NAMES",
+    "WHEEL_XY_M",
+    "AXLE_HEIGHT_M",
     "MAX_BUILD_ANGLE_DEG",
     "check_angle_deg",
     "check_ice",
@@ -47,28 +51,17 @@ __all__ = [
 #: Wheel joints of ``husky/husky.urdf`` in the order used everywhere in the package.
 WHEEL_NAMES = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
 
-# Wheel-centre offsets (x forward, y left) in the Husky's footprint frame, from the
-# URDF joint origins; used to tell whether a wheel has left the ramp's edge.
-_WHEEL_XY_M = np.array([[0.256, 0.2854], [0.256, -0.2854], [-0.256, 0.2854], [-0.256, -0.2854]])
-# Height of the wheel axles above the footprint frame (chassis 0.14493 + joint 0.03282),
-# which equals the URDF tyre radius: the footprint frame sits at the contact plane.
-_AXLE_HEIGHT_M = 0.17775
+#: Wheel-centre offsets (x forward, y left) in the Husky's footprint frame, from the
+#: URDF joint origins; used to tell whether a wheel has left the ramp's edge.
+WHEEL_XY_M = np.array([[0.256, 0.2854], [0.256, -0.2854], [-0.256, 0.2854], [-0.256, -0.2854]])
+#: Height of the wheel axles above the footprint frame (chassis 0.14493 + joint 0.03282),
+#: which equals the URDF tyre radius: the footprint frame sits at the contact plane.
+AXLE_HEIGHT_M = 0.17775
 
 _ICE_RGBA = (0.97, 0.97, 1.0, 1.0)  # the paper's white synthetic-ice sheet
 _RAMP_RGBA = (0.55, 0.36, 0.20, 1.0)  # plywood brown
 _RAMP_TOP_RGBA = (0.50, 0.33, 0.18, 1.0)
 _GROUND_RGBA = (0.35, 0.42, 0.35, 1.0)
-
-
-def _check_range(name: str, value: float, lo: float, hi: float, *, lo_open: bool = False) -> None:
-    """Raise ``ValueError`` naming ``name`` unless ``value`` is finite and in range."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in [{lo}, {hi}]; got {value!r}") from None
-    if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
-        left = "(" if lo_open else "["
-        raise ValueError(f"{name} must lie in {left}{lo}, {hi}]; got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -200,36 +193,35 @@ class WorldConfig:
     gravity_m_s2: float = 9.81
 
     def __post_init__(self) -> None:
-        _check_range("ramp_length_m", self.ramp_length_m, 1.5, 20.0)
-        _check_range("ramp_width_m", self.ramp_width_m, 0.8, 5.0)
-        _check_range("ramp_thickness_m", self.ramp_thickness_m, 0.0, 0.5, lo_open=True)
+        check_real(self.ramp_length_m, "ramp_length_m", low=1.5, high=20.0)
+        check_real(self.ramp_width_m, "ramp_width_m", low=0.8, high=5.0)
+        check_real(self.ramp_thickness_m, "ramp_thickness_m", low=0.0, high=0.5, low_open=True)
         for name in ("ground_friction", "ramp_friction", "ice_friction"):
-            _check_range(name, getattr(self, name), 0.0, 3.0, lo_open=True)
-        _check_range("ice_start_m", self.ice_start_m, 0.0, self.ramp_length_m)
-        _check_range("ice_length_m", self.ice_length_m, 0.0, self.ramp_length_m - self.ice_start_m,
-                     lo_open=True)
+            check_real(getattr(self, name), name, low=0.0, high=3.0, low_open=True)
+        check_real(self.ice_start_m, "ice_start_m", low=0.0, high=self.ramp_length_m)
+        check_real(self.ice_length_m, "ice_length_m", low=0.0, high=self.ramp_length_m - self.ice_start_m, low_open=True)
         if self.ice_side not in ("left", "right"):
             raise ValueError(f"ice_side must be 'left' or 'right'; got {self.ice_side!r}")
-        _check_range("friction_spread", self.friction_spread, 0.0, 0.5)
-        _check_range("robot_mass_kg", self.robot_mass_kg, 20.0, 200.0)
-        _check_range("wheel_radius_m", self.wheel_radius_m, 0.05, 0.5)
-        _check_range("wheel_inertia_kgm2", self.wheel_inertia_kgm2, 0.0, 5.0, lo_open=True)
-        _check_range("max_wheel_speed_rad_s", self.max_wheel_speed_rad_s, 0.0, 100.0, lo_open=True)
-        _check_range("torque_limit_nm", self.torque_limit_nm, 0.0, 1000.0, lo_open=True)
-        _check_range("max_acceleration_m_s2", self.max_acceleration_m_s2, 0.0, 100.0, lo_open=True)
-        _check_range("payload_kg", self.payload_kg, 0.0, 200.0)
+        check_real(self.friction_spread, "friction_spread", low=0.0, high=0.5)
+        check_real(self.robot_mass_kg, "robot_mass_kg", low=20.0, high=200.0)
+        check_real(self.wheel_radius_m, "wheel_radius_m", low=0.05, high=0.5)
+        check_real(self.wheel_inertia_kgm2, "wheel_inertia_kgm2", low=0.0, high=5.0, low_open=True)
+        check_real(self.max_wheel_speed_rad_s, "max_wheel_speed_rad_s", low=0.0, high=100.0, low_open=True)
+        check_real(self.torque_limit_nm, "torque_limit_nm", low=0.0, high=1000.0, low_open=True)
+        check_real(self.max_acceleration_m_s2, "max_acceleration_m_s2", low=0.0, high=100.0, low_open=True)
+        check_real(self.payload_kg, "payload_kg", low=0.0, high=200.0)
         if len(tuple(self.payload_offset_m)) != 3:
             raise ValueError(f"payload_offset_m must be 3 numbers (x, y, z); got {self.payload_offset_m!r}")
         for i, v in enumerate(self.payload_offset_m):
-            _check_range(f"payload_offset_m[{i}]", v, -1.0, 1.0)
-        _check_range("start_progress_m", self.start_progress_m, 0.3, self.ramp_length_m / 2)
-        _check_range("goal_margin_m", self.goal_margin_m, 0.3, self.ramp_length_m / 2)
+            check_real(v, f"payload_offset_m[{i}]", low=-1.0, high=1.0)
+        check_real(self.start_progress_m, "start_progress_m", low=0.3, high=self.ramp_length_m / 2)
+        check_real(self.goal_margin_m, "goal_margin_m", low=0.3, high=self.ramp_length_m / 2)
         if self.ramp_length_m - self.goal_margin_m <= self.start_progress_m:
             raise ValueError("ramp_length_m - goal_margin_m must exceed start_progress_m; got "
                              f"{self.ramp_length_m} - {self.goal_margin_m} <= {self.start_progress_m}")
-        _check_range("start_lateral_sd_m", self.start_lateral_sd_m, 0.0, 0.2)
-        _check_range("heading_sd_deg", self.heading_sd_deg, 0.0, 20.0)
-        _check_range("gravity_m_s2", self.gravity_m_s2, 0.0, 30.0)
+        check_real(self.start_lateral_sd_m, "start_lateral_sd_m", low=0.0, high=0.2)
+        check_real(self.heading_sd_deg, "heading_sd_deg", low=0.0, high=20.0)
+        check_real(self.gravity_m_s2, "gravity_m_s2", low=0.0, high=30.0)
 
     @property
     def goal_progress_m(self) -> float:
@@ -264,8 +256,8 @@ def check_angle_deg(angle_deg: float, max_deg: float = 30.0) -> float:
         built up to :data:`MAX_BUILD_ANGLE_DEG` (40°), and no bound above that is
         accepted.
     """
-    _check_range("max_deg", max_deg, 0.0, MAX_BUILD_ANGLE_DEG, lo_open=True)
-    _check_range("angle_deg", angle_deg, 0.0, float(max_deg))
+    check_real(max_deg, "max_deg", low=0.0, high=MAX_BUILD_ANGLE_DEG, low_open=True)
+    check_real(angle_deg, "angle_deg", low=0.0, high=float(max_deg))
     return float(angle_deg)
 
 

@@ -32,9 +32,10 @@ import numpy as np
 import pandas as pd
 from scipy import special
 
-from attainment_lite import regions
+from attainment_lite import metrics, regions
 from attainment_lite.datasets import load_dataset
-from attainment_lite.regions import FEATURES, PerformanceModel
+from attainment_lite.regions import PerformanceModel
+from attainment_lite.space import AXES
 
 #: n = 400 timings are the median of this many runs: single runs on a shared
 #: two-core machine vary by ±30 %.
@@ -63,8 +64,8 @@ def _slice_points() -> np.ndarray:
 
 
 def _metrics(y, p) -> dict:
-    return {"log_loss": round(regions.log_loss(y, p), 4), "brier": round(regions.brier_score(y, p), 4),
-            "ece": round(regions.expected_calibration_error(y, p), 4)}
+    return {"log_loss": round(metrics.log_loss(y, p), 4), "brier": round(metrics.brier_score(y, p), 4),
+            "ece": round(metrics.expected_calibration_error(y, p), 4)}
 
 
 def _median_time(fn, repeats: int):
@@ -137,7 +138,7 @@ def _large_row(n: int, seed: int) -> dict:
     model = PerformanceModel().fit(X, y)
     peak_mb = _status_mb("VmHWM")  # before any prediction allocates
     row = _row(n, "bernoulli", "synthetic", model, model.fit_time_s_, Xt, yt, _slice_points())
-    row["oracle_log_loss"] = round(regions.log_loss(yt, pt), 4)
+    row["oracle_log_loss"] = round(metrics.log_loss(yt, pt), 4)
     row["n_iter"] = model.n_iter_
     row["fit_mem_mb"] = round(max(peak_mb - rss_before_mb, 0.0), 1)
     return row
@@ -146,7 +147,7 @@ def _large_row(n: int, seed: int) -> dict:
 def run() -> list[dict]:
     s400 = load_dataset("sweep400")
     s2000 = load_dataset("sweep2000")
-    F = list(FEATURES)
+    F = list(AXES)
     grid = _slice_points()
     rows = []
 
@@ -164,12 +165,12 @@ def run() -> list[dict]:
     # The figure is against the regression; the classifier's is context.
     ours["speedup_vs_sklearn"] = round(gpr["fit_predict_s"] / ours["fit_predict_s"], 2)
     ours["speedup_vs_sklearn_gpc"] = round(gpc["fit_predict_s"] / ours["fit_predict_s"], 2)
-    ours["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
+    ours["const_log_loss"] = round(metrics.log_loss(yt, np.full(len(yt), y.mean())), 4)
 
     # n = 2048; held out on sweep400 (another Sobol design, other seeds).
     X, y, Xt, yt = s2000[F], s2000["success"], s400[F], s400["success"]
     ours = _fitted_row(2048, "bernoulli", "sweep2000", lambda: PerformanceModel().fit(X, y), Xt, yt, grid)[0]
-    ours["const_log_loss"] = round(regions.log_loss(yt, np.full(len(yt), y.mean())), 4)
+    ours["const_log_loss"] = round(metrics.log_loss(yt, np.full(len(yt), y.mean())), 4)
     rows += [ours, _fitted_row(2048, "gaussian", "sweep2000", lambda: PerformanceModel("gaussian").fit(X, y),
                                Xt, yt, grid)[0]]
 

@@ -8,7 +8,7 @@ import time
 # Benchmarks time processes, not threads: one BLAS thread per process.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from attainment_lite import sweep, trial  # noqa: E402
+from attainment_lite import designs, sweep, trial  # noqa: E402
 
 
 def _timed_sweep(design, n_jobs: int) -> float:
@@ -22,12 +22,12 @@ def run() -> dict:
     # Speed-up: the same 128 trials (about 20 s of work) on 1 worker (this process) and on
     # 2 local worker processes. The first 2-worker run starts the processes (cold); joblib
     # keeps them, so the second run measures the parallel work alone (warm).
-    small = sweep.sobol_design(128, seed=11)
+    small = designs.sobol_design(128, seed=11)
     t1 = _timed_sweep(small, 1)
     t2_cold = _timed_sweep(small, 2)
     t2 = _timed_sweep(small, 2)
     # The paper-size sweep, on this machine's 2 cores.
-    t400 = _timed_sweep(sweep.sobol_design(400, seed=0), 2)
+    t400 = _timed_sweep(designs.sobol_design(400, seed=0), 2)
     return {
         "raw_steps_per_s": round(rates["raw_steps_per_s"], 1),
         "loop_steps_per_s": round(rates["loop_steps_per_s"], 1),

@@ -1,13 +1,36 @@
-"""Shared fixtures: test order (units → chapters → book) and executed chapters."""
+"""Shared fixtures and helpers: test order (units → chapters → book), executed chapters,
+the fake trial runner of the sweep tests and the stand-in model of the plot tests."""
 
 from __future__ import annotations
 
+import math
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
+
+from attainment_lite import booktools
 
 ROOT = Path(__file__).resolve().parents[1]
 CI_BUILD = ROOT / "_build" / "ci"
+#: The chapters of _toc.yml, in order: a new chapter is tested without editing a test.
+CHAPTERS = booktools.toc_chapters(ROOT)
+
+
+def executed_path(chapter: Path) -> Path:
+    """Where the chapter tests write a chapter's executed notebook."""
+    return CI_BUILD / "executed" / chapter.relative_to(ROOT).with_suffix(".ipynb")
+
+
+def run_chapter(chapter: Path, executed_chapters: dict):
+    """Execute a chapter at its CI sizes and record the notebook for the book test."""
+    out = executed_path(chapter)
+    nb = booktools.execute_chapter(chapter, out)
+    executed_chapters[chapter] = out
+    return nb
 
 
 def _stage(item) -> int:
@@ -31,3 +54,97 @@ def executed_chapters():
     also works on its own (``pytest -m book``).
     """
     return {}
+
+
+# ------------------------------------------------------------------ fake runner
+
+
+@dataclass(frozen=True)
+class FakeResult:
+    success: bool
+    failure_reason: str
+    time_s: float
+    progress_m: float
+    progress_fraction: float
+    lateral_m: float
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class FakeRunner:
+    """A stand-in for run_trial: deterministic in its inputs and seed.
+
+    Success has probability logistic((midpoint - angle) / 2), the midpoint
+    20 degrees without ice and 10 with; a failure on ice slips off the side,
+    otherwise it slides back. Each call appends its seed to ``log_path`` (when
+    given) so tests can count calls made in any process, and sleeps
+    ``sleep_s``. If ``fail_after`` is set, the call after that many logged
+    calls raises.
+    """
+
+    log_path: str | None = None
+    sleep_s: float = 0.0
+    fail_after: int | None = None
+
+    def __call__(self, ice, angle_deg, kp, ki, kd, seed):
+        if self.log_path is not None:
+            if self.fail_after is not None and count_lines(self.log_path) >= self.fail_after:
+                raise RuntimeError("fake runner told to fail")
+            with open(self.log_path, "a") as fh:
+                fh.write(f"{seed}\n")
+        if self.sleep_s:
+            time.sleep(self.sleep_s)
+        rng = np.random.default_rng(seed)
+        midpoint = 10.0 if ice else 20.0
+        p = 1.0 / (1.0 + math.exp((angle_deg - midpoint) / 2.0))
+        success = bool(rng.random() < p)
+        frac = 1.0 if success else float(rng.uniform(0.0, 0.9))
+        reason = "none" if success else ("slipped_off_side" if ice else "slid_back")
+        return FakeResult(success, reason, float(5.0 + 10 * rng.random()), 4.0 * frac, frac,
+                          float(rng.normal(0, 0.1)))
+
+
+def dict_runner(ice, angle_deg, kp, ki, kd, seed):
+    """A runner returning a plain mapping."""
+    return FakeRunner()(ice, angle_deg, kp, ki, kd, seed).to_dict()
+
+
+def count_lines(path) -> int:
+    try:
+        with open(path) as fh:
+            return sum(1 for _ in fh)
+    except FileNotFoundError:
+        return 0
+
+
+# ------------------------------------------------------------- stand-in model
+
+
+class LogisticModel:
+    """A stand-in with the performance model's prediction API: success falls with angle."""
+
+    def predict_success(self, X):
+        return 1 / (1 + np.exp(-(20 - X["angle_deg"].to_numpy() - 10 * X["ice"].to_numpy())))
+
+    def prob_above(self, X, eta=0.8):
+        return (self.predict_success(X) > eta).astype(float) * 0.99
+
+    def in_region(self, X, eta=0.8, reading="mean", confidence=0.95):
+        return self.predict_success(X) >= eta
+
+
+# ------------------------------------------------------------- synthetic latents
+
+
+def synthetic_latents(n=1500, d=8, seed=0, informative=True):
+    """Latents of n images: z5 carries ice, z2 the angle (linearly), z6 is collapsed, the rest noise."""
+    rng = np.random.default_rng(seed)
+    factors = pd.DataFrame({"ice": rng.integers(0, 2, n), "angle_deg": rng.uniform(0, 30, n)})
+    z = rng.normal(size=(n, d))
+    z[:, 6] *= 1e-3  # a collapsed latent
+    if informative:
+        z[:, 5] = 2.0 * factors["ice"] - 1.0 + 0.3 * rng.normal(size=n)
+        z[:, 2] = (factors["angle_deg"] - 15.0) / 8.0 + 0.1 * rng.normal(size=n)
+    return z, factors

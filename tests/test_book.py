@@ -9,8 +9,7 @@ import pytest
 
 from attainment_lite import booktools
 
-from conftest import CI_BUILD, ROOT
-from test_chapters import CHAPTERS, run_chapter
+from conftest import CHAPTERS, CI_BUILD, ROOT, run_chapter
 
 HTML = CI_BUILD / "book" / "_build" / "html"
 SCREENSHOTS = ROOT / "_build" / "screenshots"

@@ -4,27 +4,12 @@ Chapters are discovered from the table of contents, so a new chapter is tested
 without editing this file.
 """
 
-from pathlib import Path
-
 import pytest
 
 from attainment_lite import booktools
-from attainment_lite.claims import check_claims, read_claims
+from attainment_lite.booktools.claims import check_claims, read_claims
 
-from conftest import CI_BUILD, ROOT
-
-CHAPTERS = booktools.toc_chapters(ROOT)
-
-
-def executed_path(chapter: Path) -> Path:
-    return CI_BUILD / "executed" / chapter.relative_to(ROOT).with_suffix(".ipynb")
-
-
-def run_chapter(chapter: Path, executed_chapters: dict) -> Path:
-    out = executed_path(chapter)
-    nb = booktools.execute_chapter(chapter, out)
-    executed_chapters[chapter] = out
-    return nb
+from conftest import CHAPTERS, run_chapter
 
 
 @pytest.mark.chapter
@@ -33,6 +18,6 @@ def test_chapter_runs_and_its_claims_hold(chapter, executed_chapters):
     nb = run_chapter(chapter, executed_chapters)
     claims = read_claims(nb)
     if booktools.has_code(nb):
-        assert claims, f"{chapter.name} has code but records no claim (attainment_lite.claims.claim)"
+        assert claims, f"{chapter.name} has code but records no claim (attainment_lite.booktools.claims.claim)"
     failures = check_claims(claims)
     assert not failures, f"{chapter.name}: " + "; ".join(failures)

@@ -4,7 +4,7 @@ import nbformat
 import pytest
 from hypothesis import given, strategies as st
 
-from attainment_lite.claims import Claim, check_claims, parse_expectation, read_claims
+from attainment_lite.booktools.claims import Claim, check_claims, parse_expectation, read_claims
 
 
 @pytest.mark.parametrize(

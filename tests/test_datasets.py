@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from attainment_lite import sweep
+from attainment_lite import designs, provenance
 from attainment_lite.datasets import DATASETS, dataset_path, load_dataset
 from attainment_lite.effects import Twin
 from attainment_lite.trial import run_trial
@@ -14,9 +14,9 @@ OUTCOMES = ["success", "failure_reason", "time_s", "progress_m", "progress_fract
 @pytest.mark.parametrize("name", list(DATASETS))
 def test_committed_data_set_matches_its_provenance_and_schema(name):
     trials = load_dataset(name)  # verifies sha256 and validates the schema
-    provenance = sweep.verify_provenance(dataset_path(name))
-    assert provenance["seed"] == DATASETS[name].seed
-    assert provenance["arguments"] == DATASETS[name].arguments
+    record = provenance.verify_provenance(dataset_path(name))
+    assert record["seed"] == DATASETS[name].seed
+    assert record["arguments"] == DATASETS[name].arguments
     assert trials["trial_id"].is_unique
 
 
@@ -42,5 +42,5 @@ def test_a_few_committed_rows_regenerate_exactly(name):
 
 def test_committed_sweep_design_is_the_documented_sobol_design():
     trials = load_dataset("sweep400")
-    design = sweep.sobol_design(400, seed=DATASETS["sweep400"].seed)
+    design = designs.sobol_design(400, seed=DATASETS["sweep400"].seed)
     assert trials["trial_id"].tolist() == design["trial_id"].tolist()

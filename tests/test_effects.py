@@ -2,7 +2,7 @@ import pickle
 
 import pytest
 
-from attainment_lite import sweep
+from attainment_lite import designs, sweep
 from attainment_lite.effects import EFFECTS, Twin
 from attainment_lite.trial import TrialConfig, run_trial
 from attainment_lite.world import WorldConfig
@@ -55,7 +55,7 @@ def test_ice_friction_changes_nothing_without_ice():
 def test_twin_pickles_and_runs_as_a_sweep_runner():
     twin = Twin({"payload": 30.0})
     assert pickle.loads(pickle.dumps(twin)) == twin
-    design = sweep.sobol_design(4, seed=1)
+    design = designs.sobol_design(4, seed=1)
     trials = sweep.run_sweep(design, runner=twin, n_jobs=1, progress=False)
     expected = [twin(r.ice, r.angle_deg, r.kp, r.ki, r.kd, r.seed).success for r in design.itertuples()]
     assert trials["success"].tolist() == expected

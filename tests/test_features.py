@@ -4,8 +4,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.features import LatentReadout, region_cost
+from attainment_lite.features import LatentReadout, angle_fit, ice_accuracy, region_cost
 from attainment_lite.images import images_for_features, make_images
+
+from conftest import synthetic_latents
 
 
 def _synthetic_latents(n=600, seed=0):
@@ -87,3 +89,13 @@ def test_region_cost_scores_both_models_on_the_same_trials():
     assert l["log_loss"] > t["log_loss"]
     with pytest.raises(ValueError, match="same trials"):
         region_cost(_Fixed([0.5]), _Fixed([0.5]), test, test.iloc[:1])
+
+
+def test_ice_accuracy_and_angle_fit_on_an_informative_latent_and_a_control():
+    z, f = synthetic_latents()
+    assert ice_accuracy(z[:, 5], f["ice"]) > 0.95
+    assert ice_accuracy(z[:, 0], f["ice"]) < 0.6  # noise latent: chance level (±0.1 at n = 1500 is > 7 sd)
+    fit = angle_fit(z[:, 2], f["angle_deg"], method="linear")
+    assert fit["r2"] > 0.95 and fit["mae_deg"] < 1.5
+    assert angle_fit(z[:, 2], f["angle_deg"])["mae_deg"] < 1.5
+    assert angle_fit(z[:, 0], f["angle_deg"], method="linear")["r2"] < 0.05

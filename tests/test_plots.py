@@ -2,24 +2,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import LogisticModel
+
 from attainment_lite import plots
-
-
-class LogisticModel:
-    """A stand-in with the performance model's prediction API: success falls with angle."""
-
-    def predict_success(self, X):
-        return 1 / (1 + np.exp(-(20 - X["angle_deg"].to_numpy() - 10 * X["ice"].to_numpy())))
-
-    def prob_above(self, X, eta=0.8):
-        return (self.predict_success(X) > eta).astype(float) * 0.99
-
-    def in_region(self, X, eta=0.8, reading="mean", confidence=0.95):
-        return self.predict_success(X) >= eta
 
 
 def test_slice_grid_varies_two_axes_and_fixes_the_rest():

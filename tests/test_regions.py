@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 import pytest
 from scipy import special
 
-from attainment_lite import regions
+from attainment_lite import metrics, regions
 from attainment_lite.datasets import load_dataset
-from attainment_lite.regions import FEATURES, PerformanceModel
+from attainment_lite.regions import PerformanceModel
+from attainment_lite.space import AXES
 
 # Fixed-seed nats margin: the 400-trial model must beat the base rate by this much on
 # 2048 held-out trials (measured gap ≈ 0.6 nats; 0.1 leaves room for any seed).
@@ -30,13 +30,13 @@ def sweep2000():
 
 @pytest.fixture(scope="module")
 def bernoulli400(sweep400):
-    return PerformanceModel(seed=0).fit(sweep400[list(FEATURES)], sweep400["success"])
+    return PerformanceModel(seed=0).fit(sweep400[list(AXES)], sweep400["success"])
 
 
 @pytest.fixture(scope="module")
 def gaussian100(sweep400):
     d = sweep400.iloc[:120]
-    return PerformanceModel("gaussian", n_iter=40).fit(d[list(FEATURES)], d["success"])
+    return PerformanceModel("gaussian", n_iter=40).fit(d[list(AXES)], d["success"])
 
 
 def _grid(n=200, seed=3):
@@ -46,17 +46,17 @@ def _grid(n=200, seed=3):
 
 
 def _constant_log_loss(y_train, y_test):
-    return regions.log_loss(y_test, np.full(len(y_test), np.mean(y_train)))
+    return metrics.log_loss(y_test, np.full(len(y_test), np.mean(y_train)))
 
 
 def test_fit_returns_self_and_sets_learned_attributes(sweep400):
     d = sweep400.iloc[:150]
     model = PerformanceModel()
-    assert model.fit(d[list(FEATURES)], d["success"]) is model
+    assert model.fit(d[list(AXES)], d["success"]) is model
     assert list(model.classes_) == [False, True]
     assert model.n_features_in_ == 5
-    assert list(model.feature_names_in_) == list(FEATURES)
-    assert set(model.lengthscales_) == set(FEATURES)
+    assert list(model.feature_names_in_) == list(AXES)
+    assert set(model.lengthscales_) == set(AXES)
     assert all(v > 0 for v in model.lengthscales_.values())
     assert model.fit_time_s_ > 0 and model.method_ == "laplace"
 
@@ -79,7 +79,7 @@ def test_predict_proba_rows_sum_to_one_in_unit_interval(bernoulli400, gaussian10
 
 def test_fit_is_deterministic_for_a_seed(sweep2000):
     d = sweep2000.iloc[:300]
-    X, y = d[list(FEATURES)], d["success"]
+    X, y = d[list(AXES)], d["success"]
     for kw in ({}, {"n_inducing": 32, "batch_size": 64, "n_iter": 30}):
         p1 = PerformanceModel(seed=5, **kw).fit(X, y).predict_success(_grid())
         p2 = PerformanceModel(seed=5, **kw).fit(X, y).predict_success(_grid())
@@ -91,7 +91,7 @@ def test_fit_leaves_global_torch_random_state_alone(sweep2000):
 
     d = sweep2000.iloc[:200]
     state = torch.random.get_rng_state().clone()
-    PerformanceModel(n_inducing=16, batch_size=64, n_iter=5).fit(d[list(FEATURES)], d["success"])
+    PerformanceModel(n_inducing=16, batch_size=64, n_iter=5).fit(d[list(AXES)], d["success"])
     assert torch.equal(state, torch.random.get_rng_state())
 
 
@@ -161,7 +161,7 @@ def test_region_readings_nest(bernoulli400, gaussian100):
 )
 def test_degenerate_data_raise_naming_the_problem(sweep400, mutate, message):
     d = sweep400.iloc[:50]
-    X, y = mutate(d[list(FEATURES)], d["success"].to_numpy())
+    X, y = mutate(d[list(AXES)], d["success"].to_numpy())
     with pytest.raises(ValueError, match=message):
         PerformanceModel().fit(X, y)
 
@@ -174,45 +174,45 @@ def test_predicting_outside_the_design_ranges_raises(bernoulli400):
 
 
 def test_bernoulli_on_sweep400_beats_constant_on_sweep2000(bernoulli400, sweep400, sweep2000):
-    p = bernoulli400.predict_success(sweep2000[list(FEATURES)])
-    model_ll = regions.log_loss(sweep2000["success"], p)
+    p = bernoulli400.predict_success(sweep2000[list(AXES)])
+    model_ll = metrics.log_loss(sweep2000["success"], p)
     const_ll = _constant_log_loss(sweep400["success"], sweep2000["success"])
     assert model_ll <= const_ll - LOGLOSS_MARGIN, (model_ll, const_ll)
 
 
 def test_lengthscales_are_in_feature_units(bernoulli400):
     scaled = bernoulli400._ls_scaled
-    for f, s, span in zip(FEATURES, scaled, [1, 30, 2, 0.05, 0.01]):
+    for f, s, span in zip(AXES, scaled, [1, 30, 2, 0.05, 0.01]):
         assert bernoulli400.lengthscales_[f] == pytest.approx(s * span)
 
 
 def test_sparse_path_uses_minibatches_and_predicts_held_out(sweep2000, sweep400):
-    X, y = sweep2000[list(FEATURES)], sweep2000["success"]
+    X, y = sweep2000[list(AXES)], sweep2000["success"]
     model = PerformanceModel(n_inducing=48, batch_size=256, n_iter=250, learning_rate=0.05, seed=1).fit(X, y)
     assert model.method_ == "sparse_variational"
     assert model.inducing_points_.shape == (48, 5)
     assert len(model.loss_curve_) == 250
     # Held-out accuracy on the 400 other trials, against the base rate (0.54) with margin:
     # the 400-trial Laplace model reaches about 0.97.
-    assert model.score(sweep400[list(FEATURES)], sweep400["success"]) >= 0.85
+    assert model.score(sweep400[list(AXES)], sweep400["success"]) >= 0.85
 
 
 def test_between_laplace_and_sparse_sizes_the_full_batch_variational_path_is_taken(sweep2000, sweep400):
     d = sweep2000.iloc[:1200]  # LAPLACE_MAX_N < 1200 <= EXACT_MAX_N
-    model = PerformanceModel(n_iter=60, seed=0).fit(d[list(FEATURES)], d["success"])
+    model = PerformanceModel(n_iter=60, seed=0).fit(d[list(AXES)], d["success"])
     assert regions.LAPLACE_MAX_N < len(d) <= regions.EXACT_MAX_N
     assert model.method_ == "variational"
     assert model.inducing_points_.shape == (512, 5) and len(model.loss_curve_) == 60
     # a short run (60 of the default 400 steps) still predicts the other design well
-    assert model.score(sweep400[list(FEATURES)], sweep400["success"]) >= 0.85
+    assert model.score(sweep400[list(AXES)], sweep400["success"]) >= 0.85
 
 
 def test_shuffled_labels_do_not_beat_constant(sweep400, sweep2000):
     # Negative control: with the labels permuted there is nothing to learn.
     y = np.random.default_rng(0).permutation(sweep400["success"].to_numpy())
-    model = PerformanceModel().fit(sweep400[list(FEATURES)], y)
-    p = model.predict_success(sweep2000[list(FEATURES)])
-    model_ll = regions.log_loss(sweep2000["success"], p)
+    model = PerformanceModel().fit(sweep400[list(AXES)], y)
+    p = model.predict_success(sweep2000[list(AXES)])
+    model_ll = metrics.log_loss(sweep2000["success"], p)
     assert model_ll >= _constant_log_loss(y, sweep2000["success"]) - SHUFFLED_TOLERANCE
 
 
@@ -269,15 +269,3 @@ def test_laplace_on_the_active_trials_equals_the_dense_computation():
     fd = [(regions._Laplace(Z, ys, 0.2).objective(theta + e)[0]
            - regions._Laplace(Z, ys, 0.2).objective(theta - e)[0]) / (2 * h) for e in np.eye(6) * h]
     np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-5)
-
-
-def test_metrics_on_known_values():
-    y = np.array([1, 0, 1, 1])
-    p = np.array([0.9, 0.2, 0.6, 0.6])
-    assert regions.log_loss(y, p) == pytest.approx(-np.mean(np.log([0.9, 0.8, 0.6, 0.6])))
-    assert regions.brier_score(y, p) == pytest.approx(np.mean([0.01, 0.04, 0.16, 0.16]))
-    table = regions.reliability_table(y, p, n_bins=10)
-    assert list(table.columns[:1]) == ["bin"] and table["count"].sum() == 4
-    # bins 2 (0.2), 6 (0.6, 0.6), 9 (0.9): |0-0.2|·¼ + |1-0.6|·½ + |1-0.9|·¼
-    assert regions.expected_calibration_error(y, p) == pytest.approx(0.05 + 0.2 + 0.025)
-    assert isinstance(table, pd.DataFrame)

@@ -7,14 +7,15 @@ import argparse
 import pickle
 
 import numpy as np
-import pandas as pd
 import pytest
 import torch
 
 from attainment_lite.images import make_images
-from attainment_lite.vae import (BetaVAE, angle_fit, by_hand, choose_latents, collapsed_latents, decode,
-                                 encode, ice_accuracy, load_checkpoint, mutual_information_matrix,
+from attainment_lite.vae import (BetaVAE, by_hand, choose_latents, collapsed_latents, decode,
+                                 encode, load_checkpoint, mutual_information_matrix,
                                  save_checkpoint, train_vae, traverse)
+
+from conftest import synthetic_latents
 
 
 @pytest.fixture(scope="module")
@@ -136,19 +137,8 @@ def test_meta_that_cannot_be_loaded_safely_is_refused(tmp_path):
         save_checkpoint(BetaVAE(latent_dim=4), tmp_path / "m.pt", meta={"x": _Foreign()})
 
 
-def _synthetic(n=1500, d=8, seed=0, informative=True):
-    rng = np.random.default_rng(seed)
-    factors = pd.DataFrame({"ice": rng.integers(0, 2, n), "angle_deg": rng.uniform(0, 30, n)})
-    z = rng.normal(size=(n, d))
-    z[:, 6] *= 1e-3  # a collapsed latent
-    if informative:
-        z[:, 5] = 2.0 * factors["ice"] - 1.0 + 0.3 * rng.normal(size=n)
-        z[:, 2] = (factors["angle_deg"] - 15.0) / 8.0 + 0.1 * rng.normal(size=n)
-    return z, factors
-
-
 def test_choice_picks_the_latent_that_carries_each_factor():
-    z, f = _synthetic()
+    z, f = synthetic_latents()
     mi = mutual_information_matrix(z, f, seed=0)
     assert mi.shape == (8, 2) and mi.to_numpy().min() >= 0 and mi.to_numpy().max() <= 1
     assert mi["ice"].idxmax() == 5 and mi["angle_deg"].idxmax() == 2
@@ -156,18 +146,18 @@ def test_choice_picks_the_latent_that_carries_each_factor():
 
 
 def test_choice_returns_none_when_no_latent_is_informative():
-    z, f = _synthetic(informative=False)
+    z, f = synthetic_latents(informative=False)
     assert choose_latents(z, f, seed=0) == {"ice": None, "angle_deg": None}
 
 
 def test_choice_returns_none_when_two_latents_share_the_factor():
-    z, f = _synthetic()
+    z, f = synthetic_latents()
     z[:, 3] = z[:, 2] + 0.01 * np.random.default_rng(1).normal(size=len(z))  # entangled copy
     assert choose_latents(z, f, seed=0)["angle_deg"] is None
 
 
 def test_collapsed_latents_are_found_and_never_chosen():
-    z, f = _synthetic()
+    z, f = synthetic_latents()
     assert collapsed_latents(z).tolist() == [6]
     z[:, 6] = 1e-4 * f["angle_deg"]  # perfectly informative but collapsed in scale
     assert choose_latents(z, f, seed=0)["angle_deg"] == 2
@@ -177,13 +167,3 @@ def test_by_hand_checks_indices():
     assert by_hand(ice=3, angle_deg=7) == {"ice": 3, "angle_deg": 7}
     with pytest.raises(ValueError, match="ice"):
         by_hand(ice=40)
-
-
-def test_ice_accuracy_and_angle_fit_on_an_informative_latent_and_a_control():
-    z, f = _synthetic()
-    assert ice_accuracy(z[:, 5], f["ice"]) > 0.95
-    assert ice_accuracy(z[:, 0], f["ice"]) < 0.6  # noise latent: chance level (±0.1 at n = 1500 is > 7 sd)
-    fit = angle_fit(z[:, 2], f["angle_deg"], method="linear")
-    assert fit["r2"] > 0.95 and fit["mae_deg"] < 1.5
-    assert angle_fit(z[:, 2], f["angle_deg"])["mae_deg"] < 1.5
-    assert angle_fit(z[:, 0], f["angle_deg"], method="linear")["r2"] < 0.05

@@ -8,7 +8,7 @@ import pytest
 
 from attainment_lite.widgets import RegionSlicer
 
-from test_plots import LogisticModel
+from conftest import LogisticModel
 
 
 def test_slicer_hides_the_shown_axes_and_redraws_on_change():

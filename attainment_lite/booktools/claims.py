@@ -7,7 +7,8 @@ number — is glued beside it as ``<name>__expect``. The chapter's test reads bo
 from the executed notebook with :func:`read_claims` and checks them with
 :func:`check_claims`.
 
-Expectations are written as ``">= 0.8"``, ``"< 2"``, ``"== 3"`` or ``"in [0.1, 0.9]"``.
+Expectations are written as ``">= 0.8"``, ``"< 2"``, ``"== 3"`` or ``"in [0.1, 0.9]"``
+(:mod:`attainment_lite.expectations`).
 """
 
 from __future__ import annotations
@@ -15,25 +16,14 @@ from __future__ import annotations
 import ast
 import math
 import numbers
-import operator
 import re
 from dataclasses import dataclass
+
+from ..expectations import parse_expectation
 
 __all__ = ["Claim", "claim", "parse_expectation", "read_claims", "check_claims"]
 
 EXPECT_SUFFIX = "__expect"
-
-_OPS = {
-    ">=": operator.ge,
-    "<=": operator.le,
-    ">": operator.gt,
-    "<": operator.lt,
-    "==": operator.eq,
-}
-_NUMBER = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
-_RANGE = re.compile(rf"^in\s*\[\s*{_NUMBER}\s*,\s*{_NUMBER}\s*\]$")
-_INEQ = re.compile(rf"^(>=|<=|==|>|<)\s*{_NUMBER}$")
-
 
 @dataclass(frozen=True)
 class Claim:
@@ -46,26 +36,6 @@ class Claim:
     def holds(self) -> bool:
         """Whether the value meets the expectation."""
         return parse_expectation(self.expect)(self.value)
-
-
-def parse_expectation(expect: str):
-    """Turn ``">= 0.8"`` or ``"in [a, b]"`` into a predicate on a number."""
-    if not isinstance(expect, str):
-        raise TypeError(f"expect must be a string such as '>= 0.8', got {expect!r}")
-    text = expect.strip()
-    m = _RANGE.match(text)
-    if m:
-        lo, hi = float(m.group(1)), float(m.group(2))
-        if not lo <= hi:
-            raise ValueError(f"expect range {expect!r} has lower bound above upper bound")
-        return lambda v: lo <= v <= hi
-    m = _INEQ.match(text)
-    if m:
-        op, bound = _OPS[m.group(1)], float(m.group(2))
-        return lambda v: op(v, bound)
-    raise ValueError(
-        f"expect must look like '>= 0.8', '< 2', '== 3' or 'in [0.1, 0.9]'; got {expect!r}"
-    )
 
 
 def claim(name: str, value, expect: str, *, display: bool = False):

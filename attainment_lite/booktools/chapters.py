@@ -3,7 +3,7 @@
 The chapters are MyST-markdown notebooks (jupytext). ``make test`` executes each
 chapter listed in ``_toc.yml`` with papermill, using the small sizes that the
 chapter declares in its front matter under ``ci_parameters``, checks the claims the
-chapter records (see :mod:`attainment_lite.claims`), and then builds the HTML book
+chapter records (see :mod:`attainment_lite.booktools.claims`), and then builds the HTML book
 from the executed notebooks. ``make book`` builds the book and executes every
 chapter at its full sizes. The helpers here are shared by both paths so that the
 test runs exactly what the book runs.

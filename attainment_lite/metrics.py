@@ -1,0 +1,89 @@
+"""Scores of success probabilities against outcomes, shared by every model in the book.
+
+As :mod:`sklearn.metrics` stands apart from its estimators: the performance model,
+the learned-feature comparison, the benchmarks and the chapters all score with these
+functions, so that "log-loss" means the same number everywhere. Outcomes are
+True/False or 0/1 (success); probabilities are of success.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .validation import check_positive_int
+
+__all__ = ["check_outcomes", "log_loss", "brier_score", "reliability_table", "expected_calibration_error"]
+
+_P_CLIP = 1e-12  # probabilities are clipped this far from 0 and 1 in log-loss
+
+
+def check_outcomes(y, n: int) -> np.ndarray:
+    """Outcomes y as a bool array of length ``n`` (True = success), or raise naming the problem.
+
+    Accepts booleans or exact 0/1 numbers; 0.7, "yes" or NaN are refused with the row.
+    """
+    arr = np.asarray(y)
+    if arr.ndim != 1:
+        arr = arr.reshape(-1) if arr.ndim == 2 and 1 in arr.shape else arr
+    if arr.ndim != 1 or arr.shape[0] != n:
+        raise ValueError(f"y must be a 1-d array of {n} outcomes (one per row of X); got shape {np.shape(y)}")
+    if arr.dtype == bool:
+        return arr
+    try:
+        num = arr.astype(float)
+    except (TypeError, ValueError):
+        raise ValueError(f"y must be boolean or 0/1; got values of dtype {arr.dtype}") from None
+    if not np.isfinite(num).all():
+        pos = int(np.argmax(~np.isfinite(num)))
+        raise ValueError(f"y must be boolean or 0/1 and finite; row {pos} has {float(num[pos])!r} (NaN or inf)")
+    ok = (num == 0) | (num == 1)
+    if not ok.all():
+        pos = int(np.argmin(ok))
+        value = arr[pos].item() if isinstance(arr[pos], np.generic) else arr[pos]
+        raise ValueError(f"y must be boolean or 0/1; row {pos} has {value!r}")
+    return num == 1
+
+
+def _yp(y, p):
+    ya = check_outcomes(y, len(np.asarray(p).reshape(-1))).astype(float)
+    pa = np.asarray(p, dtype=float).reshape(-1)
+    if not np.isfinite(pa).all() or (pa < 0).any() or (pa > 1).any():
+        raise ValueError("p must hold probabilities in [0, 1]")
+    return ya, pa
+
+
+def log_loss(y, p) -> float:
+    """Mean negative log-likelihood (nats) of outcomes y under success probabilities p."""
+    ya, pa = _yp(y, p)
+    pa = np.clip(pa, _P_CLIP, 1 - _P_CLIP)
+    return float(-np.mean(ya * np.log(pa) + (1 - ya) * np.log1p(-pa)))
+
+
+def brier_score(y, p) -> float:
+    """Mean squared difference between outcome (0/1) and success probability."""
+    ya, pa = _yp(y, p)
+    return float(np.mean((pa - ya) ** 2))
+
+
+def reliability_table(y, p, n_bins: int = 10):
+    """Equal-width bins of p: mean predicted probability, observed success rate and count per bin."""
+    import pandas as pd
+
+    ya, pa = _yp(y, p)
+    n_bins = check_positive_int(n_bins, "n_bins")
+    idx = np.minimum((pa * n_bins).astype(int), n_bins - 1)
+    count = np.bincount(idx, minlength=n_bins)
+    with np.errstate(invalid="ignore"):
+        mean_p = np.bincount(idx, weights=pa, minlength=n_bins) / count
+        rate = np.bincount(idx, weights=ya, minlength=n_bins) / count
+    edges = np.linspace(0, 1, n_bins + 1)
+    return pd.DataFrame({"bin": np.arange(n_bins), "low": edges[:-1], "high": edges[1:],
+                         "mean_predicted": mean_p, "observed_rate": rate, "count": count})
+
+
+def expected_calibration_error(y, p, n_bins: int = 10) -> float:
+    """Σ_bins (count / n) · |observed rate - mean predicted|, over equal-width bins of p."""
+    table = reliability_table(y, p, n_bins)
+    used = table["count"] > 0
+    w = table.loc[used, "count"] / table["count"].sum()
+    return float((w * (table.loc[used, "observed_rate"] - table.loc[used, "mean_predicted"]).abs()).sum())

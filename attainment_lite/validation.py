@@ -1,0 +1,67 @@
+"""Checks of scalar arguments, in one place, with one wording.
+
+Like :mod:`sklearn.utils.validation`: every module checks its seeds, counts and
+bounded numbers here, so an error reads the same wherever it is raised -- it names
+the argument, what is expected, and the value given -- and a fix to a check is made
+once. Tables are checked by :func:`attainment_lite.data.validate_trials`, not here.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+__all__ = ["check_seed", "check_positive_int", "check_real", "check_probability"]
+
+
+def check_seed(seed, name: str = "seed") -> int:
+    """A seed: a non-negative integer, not a bool; returned as ``int``."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ValueError(f"{name} must be a non-negative integer; got {seed!r}")
+    return int(seed)
+
+
+def check_positive_int(value, name: str, *, minimum: int = 1, why: str = "") -> int:
+    """An integer count of at least ``minimum`` (a bool is refused); returned as ``int``.
+
+    ``why`` is added to the message in parentheses, e.g. ``"batch norm needs 2 images"``.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        expected = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        reason = f" ({why})" if why else ""
+        raise ValueError(f"{name} must be {expected}{reason}; got {value!r}")
+    return int(value)
+
+
+def _interval(low: float, high: float, low_open: bool, high_open: bool) -> str:
+    if math.isinf(high):
+        return f"{'>' if low_open else '>='} {low:g}"
+    if math.isinf(low):
+        return f"{'<' if high_open else '<='} {high:g}"
+    return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+
+
+def check_real(value, name: str, *, low: float = -math.inf, high: float = math.inf,
+               low_open: bool = False, high_open: bool = False, hint: str = "") -> float:
+    """A finite real number inside a (closed by default) interval; returned as ``float``.
+
+    Booleans and strings are refused rather than read as numbers: ``True`` for a gain
+    or ``"0.5"`` for an angle is a slip, not a value.
+    """
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    v = float(value) if ok else math.nan
+    if ok and math.isfinite(v):
+        ok = (v > low if low_open else v >= low) and (v < high if high_open else v <= high)
+    else:
+        ok = False
+    if not ok:
+        where = _interval(low, high, low_open, high_open) if (math.isfinite(low) or math.isfinite(high)) else ""
+        expected = f"a finite number {where}".rstrip()
+        extra = f" {hint}" if hint else ""
+        raise ValueError(f"{name} must be {expected}; got {value!r}{extra}")
+    return v
+
+
+def check_probability(value, name: str) -> float:
+    """A level strictly between 0 and 1, such as the region's threshold η."""
+    return check_real(value, name, low=0.0, high=1.0, low_open=True, high_open=True)
