@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from attainment_lite import images as images_module
 from attainment_lite.images import (FACTOR_COLUMNS, draw_factors, load_or_make_images, make_images,
                                     render_factors, white_pixel_count)
 
@@ -59,13 +60,26 @@ def test_augmentation_changes_pixels_but_not_factors():
     assert not np.array_equal(clean, aug)
 
 
-def test_cache_round_trips_and_is_reused(tmp_path):
+def test_cache_round_trips_and_is_reused(tmp_path, monkeypatch):
     a, fa = load_or_make_images(4, seed=7, cache_dir=tmp_path)
     files = list(tmp_path.glob("*.npz"))
-    assert len(files) == 1
+    assert len(files) == 1 and not list(tmp_path.glob(".tmp-*"))
+
+    def no_rendering(*args, **kwargs):
+        raise AssertionError("the cached images were rendered again")
+
+    monkeypatch.setattr(images_module, "make_images", no_rendering)
     b, fb = load_or_make_images(4, seed=7, cache_dir=tmp_path)
     np.testing.assert_array_equal(a, b)
     pd.testing.assert_frame_equal(fa, fb)
+
+
+def test_a_broken_cache_file_is_regenerated(tmp_path):
+    a, _ = load_or_make_images(4, seed=7, cache_dir=tmp_path)
+    (path,) = tmp_path.glob("*.npz")
+    path.write_bytes(b"not an npz file")
+    b, _ = load_or_make_images(4, seed=7, cache_dir=tmp_path)
+    np.testing.assert_array_equal(a, b)
 
 
 def test_bad_sizes_raise_naming_the_argument():
