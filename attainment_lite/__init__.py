@@ -1,8 +1,20 @@
 """attainment_lite: attainment regions in feature-parameter space for a Husky on a ramp.
 
-The package behind the book. Modules hold one concept each (see ``DESIGN.md``):
-``world``, ``controller``, ``trial``, ``effects``, ``sweep``, ``data`` for the
-simulator and its data; ``mapping``, ``claims`` and ``diagrams`` for the book.
+The package behind the book, one module a concept; ``docs/ARCHITECTURE.md`` maps what
+each owns and what it may import.
+
+- Foundations: ``space`` (the space X, defined once), ``validation`` (argument checks),
+  ``atomic`` (atomic writes), ``lazy`` (deferred imports), ``expectations`` (stated
+  expectations such as ``">= 0.8"``).
+- Data: ``data`` (the trials table), ``metrics`` (scores of probabilities).
+- The simulator: ``world``, ``controller``, ``trial``, ``effects`` (physical effects
+  and the twin).
+- Runs: ``designs``, ``provenance``, ``sweep``, ``datasets``.
+- Perception: ``images``, ``vae``, ``features``, ``pretrained``, ``mapping``.
+- The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``.
+- Entry points: ``cli`` (the command line) and ``booktools`` (what runs the book:
+  chapters, claims, diagrams, the Sphinx extension).
+
 Heavy modules (PyBullet, torch) are imported only when used.
 """
 
