@@ -1,4 +1,4 @@
-"""Figures of the book: simulator views, trajectories and success-rate curves.
+"""Figures of the book: simulator views, trajectories, success-rate curves and region slices.
 
 Colours are Okabe–Ito (colour-blind safe). Each function draws on the axes it is
 given (or makes them) and returns them, so chapters compose figures.
@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["OKABE_ITO", "SURFACE_COLOURS", "show_images", "plot_image_grid", "plot_traversal", "plot_mi_matrix",
-           "plot_trajectories", "plot_success_curve", "plot_effect_signatures"]
+           "plot_trajectories", "plot_success_curve", "plot_effect_signatures", "PAPER_PANELS",
+           "PAPER_WORKED_GAINS", "HIDDEN_TREATMENTS", "slice_grid", "hidden_points", "region_map",
+           "plot_region_slice", "plot_paper_panels"]
 
 OKABE_ITO = {
     "orange": "#E69F00", "sky": "#56B4E9", "green": "#009E73", "yellow": "#F0E442",
@@ -195,6 +197,42 @@ PAPER_PANELS = (
     ("Ki vs angle, Kp = 1, no ice", "angle_deg", "ki", {"ice": 0.0, "kp": 1.0, "kd": 0.0}),
     ("Kd vs angle, Kp = 1, no ice", "angle_deg", "kd", {"ice": 0.0, "kp": 1.0, "ki": 1e-5}),
 )
+#: The paper's worked values of the hidden gains: the panels fix them under ``hidden="fixed"``
+#: and range over them otherwise, keeping only the values their titles name.
+PAPER_WORKED_GAINS = {"ki": 1e-5, "kd": 0.0}
+
+#: How a slice treats the axes it does not show, each in a sentence for a figure caption.
+HIDDEN_TREATMENTS = {
+    "fixed": ("Colour: p̂(x) with each axis not shown held at one value; hatched with a black edge: "
+              "p̂ ≥ η; white dashes: P[p̂ > η] ≥ the confidence level."),
+    "share": ("Colour: the share of the design range of the axes named after “share over” in each title "
+              "(a scrambled Sobol set, ice taken as 0 and 1) at which p̂ ≥ η; hatched with a black edge: "
+              "share 1, every such setting attains; white dots: share 0.5."),
+    "max": ("Colour: the largest p̂ over the design range of the axes named after “max p̂ over” in each "
+            "title (a scrambled Sobol set, ice taken as 0 and 1); hatched with a black edge: max p̂ ≥ η, "
+            "some such setting attains (the region's projection)."),
+}
+_TITLE_PREFIX = {"share": "share over", "max": "max p̂ over"}
+_COLOUR_MAPS = {"fixed": "cividis", "share": "viridis", "max": "cividis"}
+_BLOCK_ROWS = 1 << 17  # rows a call to predict_success: ~5 MB of inputs
+
+
+def _colour_label(hidden: str, eta: float) -> str:
+    return {"fixed": "p̂(x)", "share": f"share of hidden range with p̂ ≥ {eta:g}",
+            "max": "max p̂ over hidden range"}[hidden]
+
+
+def _check_hidden(hidden) -> str:
+    if hidden not in HIDDEN_TREATMENTS:
+        raise ValueError(f"hidden must be one of {', '.join(map(repr, HIDDEN_TREATMENTS))}; got {hidden!r}")
+    return hidden
+
+
+def _free_axes(x_axis: str, y_axis: str, fixed: dict) -> list[str]:
+    """The hidden axes that ``fixed`` leaves free, in :data:`AXES` order."""
+    from .space import AXES
+
+    return [a for a in AXES if a not in (x_axis, y_axis) and a not in fixed]
 
 
 def slice_grid(x_axis: str, y_axis: str, fixed: dict, resolution: int = 60, space=None):
@@ -217,32 +255,164 @@ def slice_grid(x_axis: str, y_axis: str, fixed: dict, resolution: int = 60, spac
     return xs, ys, points[list(AXES)]
 
 
-def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: float = 0.8, confidence: float = 0.95,
-                      trials=None, resolution: int = 60, ax=None, title: str | None = None, colorbar: bool = False):
-    """One 2-D slice of p̂(x) with the attainment region and the trials on it.
+def hidden_points(x_axis: str, y_axis: str, fixed: dict, n_hidden: int = 64, seed: int = 0):
+    """The settings of the free hidden axes that ``"share"`` and ``"max"`` range over.
 
-    The region's mean reading (p̂ ≥ η) is shaded and outlined in black; the
-    probabilistic reading (P[p̂ > η] ≥ confidence) is outlined dashed. Trials are
-    drawn as failures (red crosses) and successes (grey dots).
+    Parameters
+    ----------
+    x_axis, y_axis : str
+        The shown axes.
+    fixed : dict
+        Hidden axes held at a value; the other hidden axes are free.
+    n_hidden : int
+        Points of a scrambled Sobol set over the free continuous axes' design
+        ranges (a power of two keeps the set balanced).
+    seed : int
+        Seed of the scrambling.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One column per free axis. A free discrete axis (ice) is enumerated, 0 and
+        1 exactly, each Sobol point paired with each value, so the share weighs
+        them equally and the model never sees a fractional indicator:
+        ``n_hidden`` rows, twice that with ice free (just ice's two values when
+        no continuous axis is free).
+    """
+    import itertools
+    import warnings
+
+    import pandas as pd
+    from scipy.stats import qmc
+
+    from .space import AXES, DESIGN_SPACE, X_AXES
+    from .validation import check_positive_int, check_seed
+
+    n_hidden = check_positive_int(n_hidden, "n_hidden")
+    seed = check_seed(seed)
+    free = _free_axes(x_axis, y_axis, fixed)
+    if not free:
+        held = [a for a in AXES if a not in (x_axis, y_axis)]
+        raise ValueError(f"fixed holds every hidden axis ({', '.join(held)}), so there is nothing to range over; "
+                         "use hidden='fixed'")
+    continuous = [a for a in free if not X_AXES[a].discrete]
+    discrete = [a for a in free if X_AXES[a].discrete]
+    if continuous:
+        sampler = qmc.Sobol(d=len(continuous), scramble=True, rng=np.random.default_rng(seed))
+        with warnings.catch_warnings():
+            # Any n is a valid set; a power of two is only better balanced.
+            warnings.filterwarnings("ignore", message=".*balance properties.*")
+            u = sampler.random(n_hidden)
+        lows, highs = np.array([DESIGN_SPACE[a] for a in continuous], dtype=float).T
+        sobol = lows + u * (highs - lows)
+    else:
+        sobol = np.empty((1, 0))
+    levels = np.array(list(itertools.product(
+        *(np.arange(DESIGN_SPACE[a][0], DESIGN_SPACE[a][1] + 1) for a in discrete))), dtype=float)
+    table = np.hstack([np.repeat(sobol, len(levels), axis=0), np.tile(levels, (len(sobol), 1))])
+    return pd.DataFrame(table, columns=continuous + discrete)[free]
+
+
+def region_map(model, x_axis: str, y_axis: str, fixed: dict, *, hidden: str = "fixed", eta: float = 0.8,
+               resolution: int = 60, n_hidden: int = 64, seed: int = 0):
+    """The value a region slice shades, on its grid: (xs, ys, values of shape (len(ys), len(xs))).
+
+    Parameters
+    ----------
+    model
+        Anything with ``predict_success(X)`` (e.g. a fitted
+        :class:`~attainment_lite.regions.PerformanceModel`).
+    x_axis, y_axis : str
+        The shown axes, on ``resolution`` points each over their design ranges.
+    fixed : dict
+        Values of hidden axes. ``"fixed"`` needs every hidden axis; ``"share"``
+        and ``"max"`` hold the ones given and range over the others.
+    hidden : {"fixed", "share", "max"}
+        ``"fixed"``: p̂ on the slice. ``"share"``: the share of
+        :func:`hidden_points` at which p̂ ≥ η, in [0, 1] -- how much of the hidden
+        range attains. ``"max"``: the largest p̂ over them -- the region's
+        projection, ≥ η where some hidden setting attains. See
+        :data:`HIDDEN_TREATMENTS`.
+    eta : float
+        The region's threshold (used by ``"share"``).
+    n_hidden, seed : int
+        Size and seed of the hidden set (see :func:`hidden_points`).
+    """
+    import pandas as pd
+
+    from .space import AXES
+    from .validation import check_positive_int, check_seed
+
+    hidden = _check_hidden(hidden)
+    n_hidden = check_positive_int(n_hidden, "n_hidden")
+    seed = check_seed(seed)
+    if hidden == "fixed":
+        xs, ys, points = slice_grid(x_axis, y_axis, fixed, resolution)
+        return xs, ys, model.predict_success(points).reshape(len(ys), len(xs))
+    spread = hidden_points(x_axis, y_axis, fixed, n_hidden, seed)
+    xs, ys, cells = slice_grid(x_axis, y_axis, {**fixed, **dict.fromkeys(spread, np.nan)}, resolution)
+    cells, settings = cells.to_numpy(), spread.to_numpy()
+    columns = [AXES.index(a) for a in spread]
+    per_block = max(1, _BLOCK_ROWS // len(settings))
+    values = np.empty(len(cells))
+    for lo in range(0, len(cells), per_block):
+        block = np.repeat(cells[lo:lo + per_block], len(settings), axis=0)
+        block[:, columns] = np.tile(settings, (len(block) // len(settings), 1))
+        p = model.predict_success(pd.DataFrame(block, columns=list(AXES))).reshape(-1, len(settings))
+        values[lo:lo + per_block] = (p >= eta).mean(axis=1) if hidden == "share" else p.max(axis=1)
+    return xs, ys, values.reshape(len(ys), len(xs))
+
+
+def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: float = 0.8, confidence: float = 0.95,
+                      trials=None, resolution: int = 60, ax=None, title: str | None = None, colorbar: bool = False,
+                      hidden: str = "fixed", n_hidden: int = 64, seed: int = 0):
+    """One 2-D slice of the attainment region with the trials on it.
+
+    The paper's panels leave the axes not shown unrestricted; a slice can fix
+    them or range over their design ranges (:func:`region_map`), as ``hidden``
+    says. In every treatment the hatched area with a black edge is what
+    attains:
+
+    * ``"fixed"``: colour p̂(x) (cividis); hatched, p̂ ≥ η; white dashes, the
+      probabilistic reading P[p̂ > η] ≥ confidence.
+    * ``"share"``: colour the share of the hidden range with p̂ ≥ η (viridis, a
+      different map because it is not a probability of success); hatched,
+      share 1, every hidden setting attains; white dots, share 0.5.
+    * ``"max"``: colour the largest p̂ over the hidden range (cividis, as p̂);
+      hatched, max p̂ ≥ η, some hidden setting attains.
+
+    ``"share"`` and ``"max"`` add a second title line naming the axes they
+    range over, and draw no probabilistic reading (``confidence`` is unused).
+    Trials are drawn as failures (red crosses) and successes (grey dots).
     """
     ax = _axes(ax, figsize=(4.2, 3.6))
-    xs, ys, points = slice_grid(x_axis, y_axis, fixed, resolution)
-    p = model.predict_success(points).reshape(len(ys), len(xs))
-    confident = model.prob_above(points, eta=eta).reshape(len(ys), len(xs))
-    mesh = ax.pcolormesh(xs, ys, p, cmap="cividis", vmin=0, vmax=1, shading="auto")
-    ax.contourf(xs, ys, p, levels=[eta, 1.01], colors="none", hatches=["//"])
-    if p.min() < eta < p.max():
-        ax.contour(xs, ys, p, levels=[eta], colors="black", linewidths=1.6)
-    if confident.min() < confidence < confident.max():
-        ax.contour(xs, ys, confident, levels=[confidence], colors="white", linewidths=1.2, linestyles="--")
+    xs, ys, values = region_map(model, x_axis, y_axis, fixed, hidden=hidden, eta=eta, resolution=resolution,
+                                n_hidden=n_hidden, seed=seed)
+    mesh = ax.pcolormesh(xs, ys, values, cmap=_COLOUR_MAPS[hidden], vmin=0, vmax=1, shading="auto")
+    # A share is a mean of booleans: exactly 1.0 where every hidden setting attains, so outline just below 1.
+    level = 1 - 1e-9 if hidden == "share" else eta
+    ax.contourf(xs, ys, values, levels=[level, 1.01], colors="none", hatches=["//"])
+    if values.min() < level < values.max():
+        ax.contour(xs, ys, values, levels=[level], colors="black", linewidths=1.6)
+    if hidden == "fixed":
+        _, _, points = slice_grid(x_axis, y_axis, fixed, resolution)
+        confident = model.prob_above(points, eta=eta).reshape(len(ys), len(xs))
+        if confident.min() < confidence < confident.max():
+            ax.contour(xs, ys, confident, levels=[confidence], colors="white", linewidths=1.2, linestyles="--")
+    elif hidden == "share" and values.min() < 0.5 < values.max():
+        ax.contour(xs, ys, values, levels=[0.5], colors="white", linewidths=1.4, linestyles=":")
     if trials is not None and len(trials):
         ok = trials["success"].to_numpy(bool)
         ax.scatter(trials.loc[ok, x_axis], trials.loc[ok, y_axis], s=9, c=SUCCESS_COLOUR, edgecolors="none")
         ax.scatter(trials.loc[~ok, x_axis], trials.loc[~ok, y_axis], s=14, c=FAILURE_COLOUR, marker="x", lw=0.8)
     ax.set(xlabel=AXIS_LABELS[x_axis], ylabel=AXIS_LABELS[y_axis], xlim=(xs[0], xs[-1]), ylim=(ys[0], ys[-1]))
-    ax.set_title(title or f"{AXIS_LABELS[y_axis]} vs {AXIS_LABELS[x_axis]}", fontsize=10)
+    title = title or f"{AXIS_LABELS[y_axis]} vs {AXIS_LABELS[x_axis]}"
+    if hidden != "fixed":
+        names = ", ".join(AXIS_LABELS[a].split(" (")[0] for a in _free_axes(x_axis, y_axis, fixed))
+        title = f"{title}\n{_TITLE_PREFIX[hidden]} {names}"
+    ax.set_title(title, fontsize=10)
     if colorbar:
-        ax.figure.colorbar(mesh, ax=ax, label="p̂(x)")
+        ax.figure.colorbar(mesh, ax=ax, label=_colour_label(hidden, eta))
     return ax
 
 
@@ -260,14 +430,23 @@ def _trials_on_panel(trials, x_axis, y_axis, fixed, kikd_trials=None):
 
 
 def plot_paper_panels(model, trials=None, *, kikd_trials=None, eta: float = 0.8, confidence: float = 0.95,
-                      resolution: int = 50):
-    """The paper's six region panels (:data:`PAPER_PANELS`) in a 2×3 figure."""
+                      resolution: int = 50, hidden: str = "fixed", n_hidden: int = 64, seed: int = 0):
+    """The paper's six region panels (:data:`PAPER_PANELS`) in a 2×3 figure.
+
+    ``hidden="fixed"`` holds the axes not shown at the panels' values;
+    ``"share"`` and ``"max"`` keep the values each title names and range over
+    the hidden gains that the paper fixes at its worked values
+    (:data:`PAPER_WORKED_GAINS`); see :func:`plot_region_slice`.
+    """
     import matplotlib.pyplot as plt
 
+    hidden = _check_hidden(hidden)
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.4), constrained_layout=True)
     for ax, (title, x_axis, y_axis, fixed) in zip(axes.ravel(), PAPER_PANELS):
+        if hidden != "fixed":
+            fixed = {a: v for a, v in fixed.items() if a not in PAPER_WORKED_GAINS}
         shown = _trials_on_panel(trials, x_axis, y_axis, fixed, kikd_trials)
         plot_region_slice(model, x_axis, y_axis, fixed, eta=eta, confidence=confidence, trials=shown,
-                          resolution=resolution, ax=ax, title=title)
-    fig.colorbar(axes[0, 0].collections[0], ax=axes, shrink=0.8, label="p̂(x)")
+                          resolution=resolution, ax=ax, title=title, hidden=hidden, n_hidden=n_hidden, seed=seed)
+    fig.colorbar(axes[0, 0].collections[0], ax=axes, shrink=0.8, label=_colour_label(hidden, eta))
     return fig

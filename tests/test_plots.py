@@ -2,6 +2,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -30,3 +32,113 @@ def test_paper_panels_draw_six_slices_with_trials():
     fig = plots.plot_paper_panels(LogisticModel(), trials, kikd_trials=trials, resolution=12)
     titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
     assert titles == [p[0] for p in plots.PAPER_PANELS]
+
+
+# --- hidden axes: fixed, share, max ---------------------------------------------------------
+
+class RecordingModel(LogisticModel):
+    """The stand-in model, recording every point it is asked about."""
+
+    def __init__(self):
+        self.seen = []
+
+    def predict_success(self, X):
+        self.seen.append(X.copy())
+        return super().predict_success(X)
+
+
+class GainModel:
+    """p̂ that depends on every axis, so a maximum over the hidden axes is not a fixed slice."""
+
+    def predict_success(self, X):
+        z = 3 - 0.2 * X["angle_deg"] - 2 * X["ice"] + X["kp"] + 40 * X["ki"] - 150 * X["kd"]
+        return 1 / (1 + np.exp(-z.to_numpy()))
+
+
+CUT = 20 - np.log(0.8 / 0.2)  # the stand-in's p̂ ≥ 0.8 exactly where angle + 10 ice ≤ CUT
+
+
+def test_hidden_points_are_a_seeded_sobol_set_in_the_design_range_with_ice_enumerated():
+    pts = plots.hidden_points("angle_deg", "kp", {}, n_hidden=16, seed=3)
+    assert list(pts.columns) == ["ice", "ki", "kd"] and len(pts) == 32
+    assert set(pts["ice"]) == {0.0, 1.0}
+    gains = pts.groupby("ice")[["ki", "kd"]]
+    assert (gains.get_group(0.0).to_numpy() == gains.get_group(1.0).to_numpy()).all()  # each point at both values
+    assert pts["ki"].between(0, 0.05).all() and pts["kd"].between(0, 0.01).all()
+    assert pts.equals(plots.hidden_points("angle_deg", "kp", {}, n_hidden=16, seed=3))
+    assert not pts.equals(plots.hidden_points("angle_deg", "kp", {}, n_hidden=16, seed=4))
+    pinned = plots.hidden_points("angle_deg", "kp", {"ice": 0, "ki": 0.0}, n_hidden=16)
+    assert list(pinned.columns) == ["kd"] and len(pinned) == 16
+
+
+def test_share_is_the_exact_share_of_the_hidden_range():
+    model = LogisticModel()  # p̂ ignores the gains: the share over them is 0 or 1, over ice also 0.5
+    xs, ys, dry = plots.region_map(model, "angle_deg", "kp", {"ice": 0}, hidden="share", resolution=31, n_hidden=8)
+    np.testing.assert_array_equal(dry, np.broadcast_to(xs <= CUT, dry.shape).astype(float))
+    xs, ys, both = plots.region_map(model, "angle_deg", "kp", {}, hidden="share", resolution=31, n_hidden=8)
+    expected = ((xs <= CUT).astype(float) + (xs + 10 <= CUT)) / 2
+    np.testing.assert_array_equal(both, np.broadcast_to(expected, both.shape))
+    assert set(np.unique(both)) == {0.0, 0.5, 1.0}
+
+
+def test_max_is_at_least_the_fixed_slice_when_the_fixed_values_are_hidden_points():
+    model = GainModel()
+    pts = plots.hidden_points("angle_deg", "kp", {}, n_hidden=16, seed=1)
+    _, _, top = plots.region_map(model, "angle_deg", "kp", {}, hidden="max", resolution=15, n_hidden=16, seed=1)
+    assert ((top >= 0) & (top <= 1)).all()
+    for row in (0, 7, 30):
+        _, _, p = plots.region_map(model, "angle_deg", "kp", pts.iloc[row].to_dict(), resolution=15)
+        assert (top >= p).all()
+    best = pts.iloc[[int(np.argmax(model.predict_success(pts.assign(angle_deg=0.0, kp=1.0))))]]
+    _, _, p = plots.region_map(model, "angle_deg", "kp", best.iloc[0].to_dict(), resolution=15)
+    np.testing.assert_allclose(top, p)  # p̂ is monotone in each hidden axis: one hidden point is best everywhere
+
+
+def test_hidden_ice_is_only_ever_0_or_1_and_pinned_axes_stay_pinned():
+    for hidden in ("share", "max"):
+        model = RecordingModel()
+        plots.region_map(model, "angle_deg", "ki", {"kp": 1.0}, hidden=hidden, resolution=9, n_hidden=8)
+        seen = pd.concat(model.seen)
+        assert set(seen["ice"]) == {0.0, 1.0}
+        assert (seen["kp"] == 1.0).all() and seen["kd"].nunique() == 8
+        assert len(seen) == 9 * 9 * 8 * 2
+
+
+def test_the_drawn_map_is_the_treatment_and_the_title_says_which():
+    model = LogisticModel()
+    for hidden, words in (("fixed", None), ("share", "share over ice, Ki, Kd"), ("max", "max p̂ over Ki, Kd")):
+        fixed = {"ice": 0.0, "ki": 0.0, "kd": 0.0} if hidden == "fixed" else {"ice": 0.0} if hidden == "max" else {}
+        ax = plots.plot_region_slice(model, "angle_deg", "kp", fixed, hidden=hidden, resolution=11, n_hidden=8,
+                                     colorbar=True)
+        _, _, values = plots.region_map(model, "angle_deg", "kp", fixed, hidden=hidden, resolution=11, n_hidden=8)
+        np.testing.assert_array_equal(np.asarray(ax.collections[0].get_array()).reshape(values.shape), values)
+        title = ax.get_title()
+        assert (title == "Kp vs ramp angle (°)") if words is None else title.endswith("\n" + words)
+        plt.close(ax.figure)
+
+
+def test_bad_hidden_arguments_are_refused_by_name():
+    model = LogisticModel()
+    with pytest.raises(ValueError, match="hidden must be one of 'fixed', 'share', 'max'; got 'mean'"):
+        plots.plot_region_slice(model, "angle_deg", "kp", {}, hidden="mean")
+    with pytest.raises(ValueError, match="hidden must be one of"):
+        plots.plot_paper_panels(model, hidden="Share")
+    with pytest.raises(ValueError, match="n_hidden must be a positive integer"):
+        plots.region_map(model, "angle_deg", "kp", {}, hidden="share", n_hidden=0)
+    with pytest.raises(ValueError, match="seed must be a non-negative integer"):
+        plots.region_map(model, "angle_deg", "kp", {}, hidden="max", seed=-1)
+    with pytest.raises(ValueError, match="nothing to range over"):
+        plots.region_map(model, "angle_deg", "kp", {"ice": 0, "ki": 0.0, "kd": 0.0}, hidden="share")
+
+
+@pytest.mark.parametrize("hidden", list(plots.HIDDEN_TREATMENTS))
+def test_paper_panels_draw_each_treatment(hidden):
+    fig = plots.plot_paper_panels(LogisticModel(), resolution=12, hidden=hidden, n_hidden=8)
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert [t.split("\n")[0] for t in titles] == [p[0] for p in plots.PAPER_PANELS]
+    assert all(("\n" in t) == (hidden != "fixed") for t in titles)
+    if hidden != "fixed":  # the title's values stay pinned; the paper's worked gains are ranged over
+        assert titles[4].endswith("over Kd") and titles[5].endswith("over Ki") and titles[0].endswith("over Ki, Kd")
+    assert {"fixed": "p̂(x)", "share": "share", "max": "max p̂"}[hidden] in fig.axes[-1].get_ylabel()
+    assert plots.HIDDEN_TREATMENTS[hidden].endswith(".")  # a sentence for the caption
+    plt.close(fig)
