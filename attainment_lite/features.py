@@ -15,6 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from scipy import sparse
+from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.utils.validation import check_is_fitted
 
 from .space import X_AXES
 
@@ -43,8 +46,12 @@ def angle_regressor(method: str = "isotonic", name: str = "angle_method"):
     raise ValueError(f"{name} must be 'isotonic' or 'linear'; got {method!r}")
 
 
-class LatentReadout:
+class LatentReadout(TransformerMixin, BaseEstimator):
     """Read the chosen latents as features: ``ice`` as P[ice] and ``angle_deg`` in degrees.
+
+    A scikit-learn transformer whose target is the factors table: ``fit(z, factors)``,
+    and ``transform(z)`` returns the feature table (a DataFrame, as the performance
+    model takes it).
 
     Parameters
     ----------
@@ -57,6 +64,8 @@ class LatentReadout:
     Attributes
     ----------
     ice_classifier_, angle_regressor_ : fitted scikit-learn estimators
+    n_features_in_ : int
+        Number of latents (columns of ``z``) seen in ``fit``; ``transform`` takes as many.
     """
 
     def __init__(self, ice_latent: int, angle_latent: int, *, angle_method: str = "isotonic"):
@@ -65,9 +74,19 @@ class LatentReadout:
         self.angle_method = angle_method
 
     def _check_z(self, z) -> np.ndarray:
-        z = np.asarray(z, dtype=float)
+        """``z`` as a finite 2-D float array holding both chosen latents, or raise naming the problem."""
+        if sparse.issparse(z):
+            raise ValueError("z is a sparse matrix; the read-out needs a dense array (.toarray())")
+        z = np.asarray(z)
+        if np.iscomplexobj(z):
+            raise ValueError("Complex data not supported: z must be real latent values")
+        try:
+            z = z.astype(float)
+        except (TypeError, ValueError):
+            raise ValueError(f"z must be numeric latent values; got dtype {z.dtype}") from None
         if z.ndim != 2 or not np.isfinite(z).all():
-            raise ValueError(f"z must be a finite 2-D array (images, latents); got shape {z.shape}")
+            raise ValueError(f"z must be a finite 2-D array (images, latents), with no NaN or inf; "
+                             f"got shape {z.shape}")
         from .vae import check_latent_index
 
         for name in ("ice_latent", "angle_latent"):
@@ -76,6 +95,9 @@ class LatentReadout:
 
     def fit(self, z, factors: pd.DataFrame) -> "LatentReadout":
         """Fit both read-outs on latents ``z`` of images whose ``factors`` (ice, angle_deg) are known."""
+        if factors is None:
+            raise ValueError("LatentReadout requires y to be passed, but the target y is None "
+                             "(factors: the known ice and angle_deg of each image)")
         z = self._check_z(z)
         regressor = angle_regressor(self.angle_method)
         if not isinstance(factors, pd.DataFrame) or len(factors) != len(z):
@@ -88,13 +110,15 @@ class LatentReadout:
             raise ValueError("factors column 'ice' must be 0/1 with both values present")
         self.ice_classifier_ = ice_classifier().fit(z[:, [self.ice_latent]], ice.astype(int))
         self.angle_regressor_ = regressor.fit(z[:, [self.angle_latent]], factors["angle_deg"].to_numpy(dtype=float))
+        self.n_features_in_ = z.shape[1]
         return self
 
     def transform(self, z) -> pd.DataFrame:
         """Feature table (``ice`` = P[ice] in [0, 1], ``angle_deg`` in [0, 30]) for latents ``z``."""
-        if not hasattr(self, "ice_classifier_"):
-            raise RuntimeError("this LatentReadout is not fitted yet; call fit(z, factors) first")
+        check_is_fitted(self, msg="this LatentReadout is not fitted yet; call fit(z, factors) first")
         z = self._check_z(z)
+        if z.shape[1] != self.n_features_in_:
+            raise ValueError(f"z has {z.shape[1]} latents; the read-out was fitted on {self.n_features_in_}")
         p_ice = self.ice_classifier_.predict_proba(z[:, [self.ice_latent]])[:, 1]
         angle = self.angle_regressor_.predict(z[:, [self.angle_latent]])
         return pd.DataFrame({"ice": p_ice, "angle_deg": np.clip(angle, *_ANGLE_LIMITS)})
@@ -110,6 +134,12 @@ class LatentReadout:
                 "angle_r2": float(r2_score(angle, out["angle_deg"])),
                 "angle_mae_deg": float(mean_absolute_error(angle, out["angle_deg"])),
                 "n_images": int(len(z))}
+
+    def __sklearn_tags__(self):
+        """Fitting needs its target, the factors table (scikit-learn's transformers default to none)."""
+        tags = super().__sklearn_tags__()
+        tags.target_tags.required = True
+        return tags
 
 
 def readout_on_halves(z, factors: pd.DataFrame, choice: dict) -> tuple[LatentReadout, dict]:

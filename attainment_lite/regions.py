@@ -46,18 +46,30 @@ Each feature is mapped to [0, 1] by the *design ranges* of the trials schema
 kd / 0.01; ice stays 0/1), not by the data's min/max, so a model's length-scales
 mean the same thing whatever sample it saw. :attr:`PerformanceModel.lengthscales_`
 reports them back in each feature's own units.
+
+A scikit-learn classifier
+-------------------------
+:class:`PerformanceModel` is a binary classifier in scikit-learn's sense
+(``classes_ = [False, True]``, ``predict_proba`` columns in that order, ``score``
+the accuracy), so that ``clone``, ``cross_val_score(..., scoring="neg_log_loss")``,
+``GridSearchCV`` and ``CalibrationDisplay.from_estimator`` take it. Its inputs stay
+those of the space X: exactly the five axes, within their limits, with 0/1 outcomes.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+import numbers
 import time
-from typing import Any
+import warnings
 
 import numpy as np
-from scipy import linalg, optimize, special
+from scipy import linalg, optimize, sparse, special
 from scipy.linalg import lapack
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.exceptions import DataConversionWarning
+from sklearn.utils.validation import check_is_fitted
 
 from .metrics import check_outcomes
 from .space import AXES, X_AXES
@@ -97,6 +109,8 @@ _LOG_OS_BOUNDS = (math.log(0.05), math.log(400.0))
 
 def _check_X(X, what: str = "X") -> np.ndarray:
     """Return X as an (n, 5) float array in :data:`AXES` order, or raise naming the problem."""
+    if sparse.issparse(X):
+        raise ValueError(f"{what} is a sparse matrix; a performance model needs a dense X (X.toarray())")
     try:
         import pandas as pd
     except ImportError:  # pragma: no cover - pandas is a dependency
@@ -110,13 +124,21 @@ def _check_X(X, what: str = "X") -> np.ndarray:
             )
         frame = X.loc[:, list(AXES)]
         for f in AXES:
-            if not (pd.api.types.is_numeric_dtype(frame[f]) or pd.api.types.is_bool_dtype(frame[f])):
-                raise ValueError(f"{what} column {f!r} must be numeric; it has dtype {frame[f].dtype}")
+            dtype = frame[f].dtype
+            if pd.api.types.is_complex_dtype(dtype) or not (
+                    pd.api.types.is_numeric_dtype(dtype) or pd.api.types.is_bool_dtype(dtype)):
+                raise ValueError(f"{what} column {f!r} must be numeric and real; it has dtype {dtype}")
         arr = frame.to_numpy(dtype=float, na_value=np.nan)
         labels = X.index
     else:
         arr = np.asarray(X)
-        if arr.dtype == object or not np.issubdtype(arr.dtype, np.number) and arr.dtype != bool:
+        if np.iscomplexobj(arr):
+            raise ValueError(f"Complex data not supported: {what} must be real numbers")
+        if arr.dtype == object:  # e.g. a mixed-dtype table's .to_numpy(): numbers are read as such
+            odd = next((v for v in arr.flat if not isinstance(v, numbers.Real)), None)
+            if odd is not None:
+                raise ValueError(f"{what} must be numeric; its object array holds {odd!r}")
+        elif not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
             raise ValueError(f"{what} must be numeric; got an array of dtype {arr.dtype}")
         arr = arr.astype(float)
         if arr.ndim != 2 or arr.shape[1] != len(AXES):
@@ -288,7 +310,17 @@ class _Laplace:
 # ---------------------------------------------------------------------------
 
 
+_GPYTORCH_CLASSES: dict[str, type] = {}
+
+
 def _gpytorch_classes():
+    """The gpytorch model classes, built on first use and kept by their module names.
+
+    They are named ``_SparseBernoulliGP`` and ``_ExactRegressionGP`` in this module
+    (:func:`__getattr__` resolves them), so that a fitted model pickles.
+    """
+    if _GPYTORCH_CLASSES:
+        return _GPYTORCH_CLASSES["_SparseBernoulliGP"], _GPYTORCH_CLASSES["_ExactRegressionGP"]
     import gpytorch
 
     class SparseBernoulliGP(gpytorch.models.ApproximateGP):
@@ -316,7 +348,18 @@ def _gpytorch_classes():
         def forward(self, x):
             return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
 
+    for cls in (SparseBernoulliGP, ExactRegressionGP):
+        cls.__qualname__ = cls.__name__ = f"_{cls.__name__}"
+        _GPYTORCH_CLASSES[cls.__name__] = cls
     return SparseBernoulliGP, ExactRegressionGP
+
+
+def __getattr__(name: str):
+    """Module attributes built on first use (PEP 562): the gpytorch classes, as unpickling asks for them."""
+    if name in ("_SparseBernoulliGP", "_ExactRegressionGP"):
+        _gpytorch_classes()
+        return _GPYTORCH_CLASSES[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _progress_bar(enabled: bool, total: int, desc: str):
@@ -347,7 +390,7 @@ def _optimise(step, n_iter: int, progress: bool, desc: str) -> list[float]:
 # ---------------------------------------------------------------------------
 
 
-class PerformanceModel:
+class PerformanceModel(ClassifierMixin, BaseEstimator):
     """GP model of the probability of success p̂(x) over x = (ice, angle_deg, kp, ki, kd).
 
     Parameters
@@ -405,6 +448,8 @@ class PerformanceModel:
     def fit(self, X, y) -> "PerformanceModel":
         """Fit p̂ to trials: X a table with :data:`AXES` columns (or an (n, 5) array), y the outcomes."""
         t0 = time.perf_counter()
+        if y is None:
+            raise ValueError("PerformanceModel requires y to be passed, but the target y is None")
         if self.likelihood not in ("bernoulli", "gaussian"):
             raise ValueError(f"likelihood must be 'bernoulli' or 'gaussian'; got {self.likelihood!r}")
         for name in ("n_inducing", "batch_size", "n_iter"):
@@ -415,6 +460,10 @@ class PerformanceModel:
             raise ValueError(f"learning_rate must be positive or None; got {self.learning_rate!r}")
         Xa = _check_X(X)
         n = Xa.shape[0]
+        y = np.asarray(y)
+        if y.ndim == 2 and y.shape[1] == 1:
+            warnings.warn("A column-vector y was passed when a 1d array was expected; it is ravelled",
+                          DataConversionWarning, stacklevel=2)
         ya = check_outcomes(y, n)
         if n < _MIN_TRIALS:
             raise ValueError(f"too few trials to fit a performance model: {n} (at least {_MIN_TRIALS} needed)")
@@ -592,13 +641,9 @@ class PerformanceModel:
         self._ls_scaled = model.covar_module.base_kernel.lengthscale.detach().numpy().ravel().copy()
         self.outputscale_ = float(model.covar_module.outputscale.detach())
 
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "_state"):
-            raise ValueError("this PerformanceModel is not fitted yet; call fit(X, y) first")
-
     def latent(self, X) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean and variance of the latent f at X (probit scale for Bernoulli, outcome scale for Gaussian)."""
-        self._check_fitted()
+        check_is_fitted(self, msg="this PerformanceModel is not fitted yet; call fit(X, y) first")
         Z = _scale(_check_X(X))
         if self.method_ == "laplace":
             return self._latent_laplace(Z)
@@ -680,14 +725,9 @@ class PerformanceModel:
         ya = check_outcomes(y, Xa.shape[0])
         return float(np.mean(self.predict(Xa) == ya))
 
-    def __repr__(self) -> str:
-        args: dict[str, Any] = {k: getattr(self, k) for k in
-                                ("n_inducing", "batch_size", "n_iter", "learning_rate", "seed", "progress")}
-        shown = ", ".join(f"{k}={v!r}" for k, v in args.items()
-                          if v != {"seed": 0, "progress": False}.get(k))
-        return f"PerformanceModel({self.likelihood!r}{', ' + shown if shown else ''})"
-
-
-# ---------------------------------------------------------------------------
-# metrics of probabilistic predictions
-# ---------------------------------------------------------------------------
+    def __sklearn_tags__(self):
+        """Binary (failure or success), and X ≥ 0: every axis of the space has a lower limit of 0."""
+        tags = super().__sklearn_tags__()
+        tags.classifier_tags.multi_class = False
+        tags.input_tags.positive_only = True
+        return tags

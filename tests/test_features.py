@@ -3,6 +3,7 @@
 import numpy as np
 import pandas as pd
 import pytest
+from sklearn.exceptions import NotFittedError
 
 from attainment_lite.features import LatentReadout, angle_fit, ice_accuracy, region_cost
 from attainment_lite.images import images_for_features, make_images
@@ -43,8 +44,10 @@ def test_readout_rejects_bad_input_naming_it():
         LatentReadout(2, 5).fit(z, f[["ice"]])
     with pytest.raises(ValueError, match="both values"):
         LatentReadout(2, 5).fit(z, f.assign(ice=1))
-    with pytest.raises(RuntimeError, match="not fitted"):
+    with pytest.raises(NotFittedError, match="not fitted"):
         LatentReadout(2, 5).transform(z)
+    with pytest.raises(ValueError, match="z has 9 latents; the read-out was fitted on 8"):
+        LatentReadout(2, 5).fit(z, f).transform(np.hstack([z, z[:, :1]]))
 
 
 def test_images_for_features_show_each_rows_ice_and_angle():

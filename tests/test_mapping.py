@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from sklearn.exceptions import NotFittedError
 
 from attainment_lite.mapping import LinearFeatureMap
 
@@ -31,5 +32,22 @@ def test_nan_and_shape_mismatch_are_refused():
         LinearFeatureMap().fit([[0.0], [np.nan]], [[0.0], [1.0]])
     with pytest.raises(ValueError, match="shape"):
         LinearFeatureMap().fit([[0.0], [1.0]], [[0.0, 1.0], [1.0, 2.0]])
-    with pytest.raises(RuntimeError, match="not fitted"):
+    with pytest.raises(NotFittedError, match="not fitted"):
         LinearFeatureMap().transform([[1.0]])
+
+
+def test_one_feature_physical_may_be_1d_but_latents_must_be_2d():
+    m = LinearFeatureMap(["ice"]).fit([[1.26], [0.35]], [1.0, 0.0])
+    assert m.coef_[0] == pytest.approx(1.10, abs=0.005)
+    with pytest.raises(ValueError, match="latents must be a non-empty 2-D array.*Reshape your data"):
+        LinearFeatureMap().fit([1.26, 0.35], [1.0, 0.0])
+    with pytest.raises(ValueError, match="Reshape your data"):
+        m.transform([0.8])
+    with pytest.raises(ValueError, match=r"latents has 0 feature\(s\)"):
+        LinearFeatureMap().fit(np.empty((3, 0)), np.empty((3, 0)))
+
+
+def test_every_method_of_an_unfitted_map_raises_not_fitted():
+    for call in (lambda m: m.transform([[1.0]]), lambda m: m.inverse_transform([[1.0]]), lambda m: m.describe()):
+        with pytest.raises(NotFittedError, match="not fitted"):
+            call(LinearFeatureMap())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import special
+from scipy import sparse, special
 
 from attainment_lite import metrics, regions
 from attainment_lite.datasets import load_dataset
@@ -43,6 +43,14 @@ def _grid(n=200, seed=3):
     rng = np.random.default_rng(seed)
     return np.column_stack([rng.integers(0, 2, n), rng.uniform(0, 30, n), rng.uniform(0, 2, n),
                             rng.uniform(0, 0.05, n), rng.uniform(0, 0.01, n)]).astype(float)
+
+
+def _object_array(X, where=None, value=None):
+    """X as a numpy array of dtype object (as a mixed-dtype table's ``to_numpy()`` gives), one cell set."""
+    arr = X.to_numpy().astype(object)
+    if where is not None:
+        arr[where] = value
+    return arr
 
 
 def _constant_log_loss(y_train, y_test):
@@ -155,15 +163,53 @@ def test_region_readings_nest(bernoulli400, gaussian100):
         (lambda X, y: (X.assign(angle_deg=X["angle_deg"] * 10), y), "angle_deg"),
         (lambda X, y: (X, np.where(y, 2, 0)), "0/1"),
         (lambda X, y: (X, y[:-1]), "one per row"),
+        (lambda X, y: (X, None), "y is None"),
+        (lambda X, y: (sparse.csr_matrix(X.to_numpy()), y), "sparse"),
+        (lambda X, y: (X.to_numpy() + 0j, y), "Complex"),
+        (lambda X, y: (_object_array(X, (4, 2), "0.5"), y), "numeric; its object array holds '0.5'"),
     ],
     ids=["one_class", "nan", "too_few", "missing_column", "wrong_shape", "out_of_range", "y_not_01",
-         "y_length"],
+         "y_length", "y_none", "sparse", "complex", "string_in_object_array"],
 )
 def test_degenerate_data_raise_naming_the_problem(sweep400, mutate, message):
     d = sweep400.iloc[:50]
     X, y = mutate(d[list(AXES)], d["success"].to_numpy())
     with pytest.raises(ValueError, match=message):
         PerformanceModel().fit(X, y)
+
+
+def test_an_object_array_of_numbers_is_read_as_numbers(sweep400, bernoulli400):
+    X = sweep400[list(AXES)].iloc[:30]
+    np.testing.assert_array_equal(bernoulli400.predict_proba(_object_array(X)), bernoulli400.predict_proba(X))
+
+
+def test_a_column_vector_y_is_ravelled_with_a_data_conversion_warning(sweep400):
+    from sklearn.exceptions import DataConversionWarning
+
+    d = sweep400.iloc[:50]
+    with pytest.warns(DataConversionWarning, match="column-vector y"):
+        model = PerformanceModel().fit(d[list(AXES)], d[["success"]].to_numpy())
+    ref = PerformanceModel().fit(d[list(AXES)], d["success"])
+    np.testing.assert_array_equal(model.predict_success(_grid(20)), ref.predict_success(_grid(20)))
+
+
+def test_predicting_before_fit_raises_not_fitted():
+    from sklearn.exceptions import NotFittedError
+
+    for method in ("predict", "predict_proba", "predict_success", "latent", "prob_above", "in_region"):
+        with pytest.raises(NotFittedError, match="not fitted"):
+            getattr(PerformanceModel(), method)(_grid(3))
+
+
+@pytest.mark.parametrize("kw", [{"n_inducing": 16, "batch_size": 64, "n_iter": 5},
+                                {"likelihood": "gaussian", "n_iter": 5}], ids=["sparse_variational", "exact_gaussian"])
+def test_gpytorch_fits_pickle_and_predict_alike_after_loading(sweep400, kw):
+    import pickle
+
+    d = sweep400.iloc[:120]
+    model = PerformanceModel(**kw).fit(d[list(AXES)], d["success"])
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(model)).predict_proba(_grid(20)),
+                                  model.predict_proba(_grid(20)))
 
 
 def test_predicting_outside_the_design_ranges_raises(bernoulli400):
