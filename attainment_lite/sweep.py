@@ -10,7 +10,6 @@ stopped, without recomputing or duplicating a trial.
 from __future__ import annotations
 
 import contextlib
-import functools
 import hashlib
 import json
 import math
@@ -29,6 +28,7 @@ from .data import OUTCOME_COLUMNS, TRIALS_SCHEMA, atomic_write_parquet, save_tri
 from .designs import check_design
 from .lazy import LazyModule
 from .provenance import utc_timestamp
+from .runners import default_runner, runner_identity
 from .space import AXES
 from .validation import check_positive_int
 
@@ -38,6 +38,7 @@ pd = LazyModule("pandas")
 
 __all__ = ["TrialError", "run_sweep", "SweepStore"]
 
+_MANIFEST_FORMAT = 2  # 2: the runner recorded by runners.runner_identity (1: by its class only)
 _RESULT_COLUMNS: tuple[str, ...] = ("trial_id",) + OUTCOME_COLUMNS + ("wall_s",)
 
 # Automatic chunks hold at most this many trials: ~0.3 s trials give ~2.4 s tasks,
@@ -62,33 +63,6 @@ def _design_hash(design: pd.DataFrame) -> str:
     return h.hexdigest()
 
 # ------------------------------------------------------------------------ runs
-
-
-def _default_runner() -> Callable:
-    # Imported here: the trial module pulls in PyBullet, which designs and
-    # stores do not need.
-    from .trial import run_trial
-
-    return functools.partial(run_trial)
-
-
-def _runner_description(runner) -> str:
-    """A name for the runner, recorded in the store's manifest.
-
-    For a ``functools.partial`` the bound arguments are included when their
-    repr is stable (no memory addresses), so resuming with another
-    configuration of the same function is caught too.
-    """
-    func, args, kwargs = runner, (), {}
-    if isinstance(runner, functools.partial):
-        func, args, kwargs = runner.func, runner.args, runner.keywords
-    # A function names itself; a callable instance is named by its class.
-    target = func if hasattr(func, "__qualname__") else type(func)
-    name = f"{target.__module__}.{target.__qualname__}"
-    bound = ", ".join([repr(a) for a in args] + [f"{k}={v!r}" for k, v in sorted(kwargs.items())])
-    if bound and " at 0x" not in bound:
-        name += f"({bound})"
-    return name
 
 
 def _outcome_dict(result, trial_id: str) -> dict:
@@ -248,7 +222,7 @@ def run_sweep(
         If the store was made for another design or runner.
     """
     design = check_design(design)
-    runner = _default_runner() if runner is None else runner
+    runner = default_runner() if runner is None else runner
     if not callable(runner):
         raise TypeError(f"runner must be callable; got {type(runner).__name__}")
     if client is None:
@@ -265,14 +239,31 @@ def run_sweep(
     if store is not None and not isinstance(store, SweepStore):
         store = SweepStore(store)
 
-    with store._lock() if store is not None else contextlib.nullcontext():
+    identity = None
+    if store is not None:
+        identity = runner_identity(runner)
+        if identity is None:
+            raise ValueError(
+                f"runner {runner!r} cannot be described stably (a lambda, a local function, or an object "
+                "whose repr holds a memory address), so a store could not tell it from another runner on "
+                "resume; use a module-level function, a functools.partial of one, or a dataclass instance "
+                "such as effects.Twin -- or run without a store"
+            )
+
+    with store._lock() if store is not None else contextlib.nullcontext(True) as writable:
         if store is not None:
-            store.clean_temp()
-            store._bind(design, _runner_description(runner))
+            if writable:
+                store.clean_temp()
+                store._bind(design, identity)
+            else:
+                store._check_binding(design, identity)
             done = store.done_ids()
         else:
             done = set()
         todo = design[~design["trial_id"].isin(done)]
+        if len(todo) and not writable:
+            raise ValueError(f"store {store.path} is read-only and lacks {len(todo)} of the design's "
+                             f"{len(design)} trials; make it writable or use a new store")
         size = chunk_size or _auto_chunk_size(len(todo), n_workers)
         chunks = _chunks(todo, size)
         by_id = design.set_index("trial_id", drop=False)
@@ -341,7 +332,11 @@ class SweepStore:
         """Ids of the trials the store holds."""
         ids: set[str] = set()
         for p in self.part_paths():
-            ids.update(pd.read_parquet(p, columns=["trial_id"])["trial_id"].tolist())
+            try:
+                ids.update(pd.read_parquet(p, columns=["trial_id"])["trial_id"].tolist())
+            except Exception as exc:  # pyarrow raises several types for a corrupt or foreign file
+                raise ValueError(f"cannot read store part {p} ({type(exc).__name__}: {exc}); it is not a part "
+                                 "written by run_sweep; remove it or use a new store") from exc
         return ids
 
     def read(self) -> pd.DataFrame:
@@ -431,24 +426,47 @@ class SweepStore:
         p = self.path / self.MANIFEST
         if not p.exists():
             return None
-        return json.loads(p.read_text(encoding="utf-8"))
+        try:
+            record = json.loads(p.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise ValueError(f"store manifest {p} is not valid JSON ({exc}); it was truncated or edited; "
+                             "use a new store") from None
+        if not isinstance(record, dict) or not {"design_sha256", "runner"} <= set(record):
+            raise ValueError(f"store manifest {p} must be a JSON object with design_sha256 and runner; "
+                             f"got {type(record).__name__}; use a new store")
+        return record
 
     def _bind(self, design: pd.DataFrame, runner: str) -> None:
-        """Record the design and runner, or check them against the record."""
-        digest = _design_hash(design)
-        manifest = self.manifest
-        if manifest is None:
+        """Record the design and runner in a new store, or check them against the record."""
+        if self.manifest is None:
             if self.part_paths():
                 raise ValueError(f"store {self.path} has parts but no {self.MANIFEST}; it is not a sweep store")
             atomic_write_text(self.path / self.MANIFEST, json.dumps({
-                "format": 1,
-                "design_sha256": digest,
+                "format": _MANIFEST_FORMAT,
+                "design_sha256": _design_hash(design),
                 "n_trials": int(len(design)),
                 "runner": runner,
                 "package_version": __version__,
                 "created_utc": utc_timestamp(),
             }, indent=2) + "\n")
             return
+        self._check_binding(design, runner)
+
+    def _check_binding(self, design: pd.DataFrame, runner: str) -> None:
+        """Refuse a design or runner other than the ones the manifest records."""
+        manifest = self.manifest
+        if manifest is None:
+            if self.part_paths():
+                raise ValueError(f"store {self.path} has parts but no {self.MANIFEST}; it is not a sweep store")
+            return  # an empty store: nothing to mix
+        digest = _design_hash(design)
+        if manifest.get("format") != _MANIFEST_FORMAT:
+            raise ValueError(
+                f"store {self.path} has manifest format {manifest.get('format')!r} (this version writes "
+                f"{_MANIFEST_FORMAT}); an earlier version recorded the runner by its class only "
+                f"({manifest.get('runner')!r}), so it cannot tell whether this sweep runs the same world; "
+                "use a new store"
+            )
         if manifest.get("design_sha256") != digest:
             raise ValueError(
                 f"store {self.path} was made for another design ({manifest.get('n_trials')} trials, "
@@ -458,26 +476,46 @@ class SweepStore:
         if manifest.get("runner") != runner:
             raise ValueError(
                 f"store {self.path} was made with runner {manifest.get('runner')!r}; "
-                f"this sweep's runner is {runner!r}; use a new store"
+                f"this sweep's runner is {runner!r}: the trials would mix two worlds; use a new store"
             )
+
+    def writable(self) -> bool:
+        """Whether new parts can be written into the store's folder."""
+        return os.access(self.path, os.W_OK | os.X_OK)
 
     @contextlib.contextmanager
     def _lock(self):
-        """Hold an exclusive lock on the store for one sweep (POSIX flock)."""
-        self.path.mkdir(parents=True, exist_ok=True)
+        """Hold an exclusive lock on the store for one sweep (POSIX flock); yield whether it is writable.
+
+        A store that cannot be written (a read-only folder or file system) is not locked:
+        nothing will be written to it, and parts are whole or absent, so reading it is safe.
+        """
+        if self.path.exists() and not self.path.is_dir():
+            raise ValueError(f"store {self.path} is a file; a store is a folder (give a new folder's path)")
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ValueError(f"cannot create store folder {self.path} ({exc.strerror or exc})") from None
+        if not self.writable():
+            yield False
+            return
         try:
             import fcntl
         except ImportError:  # no flock on this platform: single writer by convention
-            yield
+            yield True
             return
-        fd = os.open(self.path / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(self.path / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        except PermissionError:  # the folder's lock cannot be taken: treat the store as read-only
+            yield False
+            return
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 raise RuntimeError(f"store {self.path} is in use by another sweep") from None
             try:
-                yield
+                yield True
             finally:
                 fcntl.flock(fd, fcntl.LOCK_UN)
         finally:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -84,9 +84,10 @@ class FakeRunner:
     calls raises.
     """
 
-    log_path: str | None = None
-    sleep_s: float = 0.0
-    fail_after: int | None = None
+    # Instrumentation, not part of what the runner computes (compare=False: the same identity).
+    log_path: str | None = field(default=None, compare=False)
+    sleep_s: float = field(default=0.0, compare=False)
+    fail_after: int | None = field(default=None, compare=False)
 
     def __call__(self, ice, angle_deg, kp, ki, kd, seed):
         if self.log_path is not None:

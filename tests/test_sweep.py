@@ -233,3 +233,79 @@ def test_consolidate_writes_one_valid_file_in_design_order(tmp_path):
 def test_empty_store_reads_as_an_empty_typed_table(tmp_path):
     empty = SweepStore(tmp_path / "nothing").read()
     assert len(empty) == 0 and list(empty.columns) == list(TRIALS_SCHEMA)
+
+
+# ------------------------------------------------------- runner identity and store safety
+
+
+def test_store_refuses_to_resume_under_a_twin_with_other_effects(tmp_path):
+    from attainment_lite.effects import Twin
+
+    design = sobol_design(1, seed=3)
+    store = tmp_path / "store"
+    run_sweep(design, store, runner=Twin({"payload": 40.0}), n_jobs=1, progress=False)
+    for other in (Twin({"torque_limit": 25.0}), Twin({})):
+        with pytest.raises(ValueError, match=r"made with runner .*payload.* this sweep's runner is .*mix two worlds"):
+            run_sweep(design, store, runner=other, n_jobs=1, progress=False)
+
+
+def test_a_runner_without_a_stable_identity_is_refused_for_a_store_only(tmp_path):
+    design = sobol_design(2, seed=0)
+    runner = lambda *args: FakeRunner()(*args)  # noqa: E731
+    with pytest.raises(ValueError, match="cannot be described stably"):
+        run_sweep(design, tmp_path / "store", runner=runner, n_jobs=1, progress=False)
+    assert not (tmp_path / "store").exists()
+    assert len(run_sweep(design, runner=runner, n_jobs=1, progress=False)) == 2
+
+
+def test_a_store_from_the_class_only_manifest_format_is_refused(tmp_path):
+    design = sobol_design(2, seed=0)
+    store = SweepStore(tmp_path / "store")
+    run_sweep(design, store, runner=FakeRunner(), n_jobs=1, progress=False)
+    manifest = json.loads((store.path / "manifest.json").read_text())
+    manifest.update(format=1, runner="conftest.FakeRunner")
+    (store.path / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match="format 1 .*class only"):
+        run_sweep(design, store, runner=FakeRunner(), n_jobs=1, progress=False)
+
+
+def test_a_truncated_manifest_or_a_foreign_part_is_named(tmp_path):
+    design = sobol_design(4, seed=0)
+    store = SweepStore(tmp_path / "store")
+    run_sweep(design, store, runner=FakeRunner(), n_jobs=1, chunk_size=2, progress=False)
+    manifest = store.path / "manifest.json"
+    text = manifest.read_text()
+    manifest.write_text(text[: len(text) // 2])
+    with pytest.raises(ValueError, match=r"manifest.json is not valid JSON"):
+        run_sweep(design, store, runner=FakeRunner(), n_jobs=1, progress=False)
+    manifest.write_text("[1, 2]")
+    with pytest.raises(ValueError, match="must be a JSON object"):
+        run_sweep(design, store, runner=FakeRunner(), n_jobs=1, progress=False)
+    manifest.write_text(text)
+    store.part_paths()[0].write_bytes(b"PAR1 not really")
+    with pytest.raises(ValueError, match=r"cannot read store part .*part-"):
+        run_sweep(design, store, runner=FakeRunner(), n_jobs=1, progress=False)
+
+
+def test_a_store_path_that_is_a_file_is_refused_before_any_trial(tmp_path):
+    path = tmp_path / "store"
+    path.write_text("not a folder")
+    log = tmp_path / "calls.log"
+    with pytest.raises(ValueError, match="is a file; a store is a folder"):
+        run_sweep(sobol_design(2, seed=0), path, runner=FakeRunner(str(log)), n_jobs=1, progress=False)
+    assert count_lines(log) == 0
+
+
+def test_a_read_only_store_reads_back_when_complete_and_refuses_work_before_any_trial(tmp_path, monkeypatch):
+    design = sobol_design(4, seed=0)
+    store = SweepStore(tmp_path / "store")
+    full = run_sweep(design, store, runner=FakeRunner(), n_jobs=1, progress=False)
+    # Tests run as root, for whom chmod does not stop writes: the store is told it cannot write.
+    monkeypatch.setattr(SweepStore, "writable", lambda self: False)
+    again = run_sweep(design, store, runner=FakeRunner(), n_jobs=1, progress=False)
+    pd.testing.assert_frame_equal(again.drop(columns="wall_s"), full.drop(columns="wall_s"))
+    bigger = sobol_design(6, seed=0)
+    log = tmp_path / "calls.log"
+    with pytest.raises(ValueError, match="read-only"):
+        run_sweep(bigger, SweepStore(tmp_path / "other"), runner=FakeRunner(str(log)), n_jobs=1, progress=False)
+    assert count_lines(log) == 0
