@@ -12,9 +12,11 @@ caught where it enters rather than three chapters later.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import numbers
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -24,7 +26,7 @@ import numpy as np
 
 from .atomic import atomic_write
 from .lazy import LazyModule
-from .space import X_AXES
+from .space import AXES, X_AXES
 
 
 pd = LazyModule("pandas")  # sweep workers import the schema, not pandas
@@ -37,11 +39,70 @@ __all__ = [
     "INPUT_COLUMNS",
     "OUTCOME_COLUMNS",
     "OPTIONAL_COLUMNS",
+    "RADIANS_MAX",
+    "make_trial_ids",
+    "check_trial_ids",
     "validate_trials",
     "load_trials",
     "save_trials",
     "atomic_write_parquet",
 ]
+
+
+_TRIAL_ID_SCHEME = "attainment_lite.trial/v1"
+_TRIAL_ID_HEX = 16  # 64 bits: a collision among a million trials has odds ~3e-8
+
+
+def make_trial_ids(frame: pd.DataFrame) -> pd.Series:
+    """Stable ids for the trials in ``frame``: a hash of the inputs and seed.
+
+    The id is the first 16 hex digits of the SHA-1 of the exact inputs
+    (floats by their hexadecimal form), so it is the same on every machine and
+    in every design that contains the trial, and changes if any input changes
+    by one ulp.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        With columns ``ice``, ``angle_deg``, ``kp``, ``ki``, ``kd``, ``seed``.
+
+    Returns
+    -------
+    pandas.Series of str
+        Indexed like ``frame``.
+    """
+    missing = [c for c in AXES + ("seed",) if c not in frame.columns]
+    if missing:
+        raise ValueError(f"make_trial_ids needs column(s) {', '.join(missing)}")
+    ice = frame["ice"].to_numpy()
+    floats = [frame[c].to_numpy(dtype="float64") for c in AXES[1:]]
+    seed = frame["seed"].to_numpy()
+    ids = []
+    for i in range(len(frame)):
+        key = "|".join(
+            [_TRIAL_ID_SCHEME, str(int(ice[i]))]
+            + [float(col[i]).hex() for col in floats]
+            + [str(int(seed[i]))]
+        )
+        ids.append(hashlib.sha1(key.encode()).hexdigest()[:_TRIAL_ID_HEX])
+    return pd.Series(ids, index=frame.index, name="trial_id", dtype="str")
+
+
+def check_trial_ids(frame: pd.DataFrame, what: str = "table") -> None:
+    """Refuse a table whose ``trial_id`` is not :func:`make_trial_ids` of its inputs and seed.
+
+    An edited or rounded export keeps ids that no longer hash its rows; this names the
+    first such row, so the mismatch is caught where the table enters.
+    """
+    expected = make_trial_ids(frame)
+    bad = (expected != frame["trial_id"]).to_numpy()
+    if bad.any():
+        pos = int(np.argmax(bad))
+        raise ValueError(
+            f"trial_id must be make_trial_ids() of the row's inputs and seed; {what} row "
+            f"{_fmt_label(frame.index[pos])} has {frame['trial_id'].iloc[pos]!r}, expected "
+            f"{expected.iloc[pos]!r} (inputs edited or rounded after the trial ran?)"
+        )
 
 
 #: Why a trial ended; ``"none"`` exactly when the trial succeeded.
@@ -176,6 +237,36 @@ def _is_missing(v) -> bool:
     return isinstance(v, (float, np.floating)) and math.isnan(v)
 
 
+def _looks_numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _looks_boolean(text: str) -> bool:
+    return text.strip().lower() in ("true", "false", "0", "1", "0.0", "1.0")
+
+
+def _text_culprit(values: np.ndarray, pos: int, looks_valid):
+    """The cell to blame for a bad cell at ``pos``: (position, value, hint).
+
+    A CSV column with one bad cell is read as text throughout, so every cell is a string;
+    the culprit is the first cell that would not be valid even as text ('abc' among
+    '1.048', '0.3', ...), not the first string. When every string would be valid, the
+    column holds values stored as text, and the first of them is named with that.
+    """
+    for k in range(pos, len(values)):
+        v = values[k]
+        if isinstance(v, str) and not looks_valid(v):
+            return k, v, ""
+        if not isinstance(v, (str, numbers.Real, bool, np.bool_)) and not _is_missing(v):
+            return k, v, ""
+    v = values[pos]
+    return pos, v, "(text, not a value: the column holds values stored as text)" if isinstance(v, str) else ""
+
+
 def _numeric_values(s: pd.Series, name: str, *, allow_bool: bool) -> tuple[np.ndarray, np.ndarray]:
     """Return the column as a float64 or int64 array, refusing non-numbers, and which
     cells held a float (every cell of a float column).
@@ -223,7 +314,8 @@ def _numeric_values(s: pd.Series, name: str, *, allow_bool: bool) -> tuple[np.nd
             out[pos] = float(v)
             from_float[pos] = True
         else:
-            raise _bad(name, "be a number", s.index[pos], v)
+            pos, v, hint = _text_culprit(values, pos, _looks_numeric)
+            raise _bad(name, "be a number", s.index[pos], v, hint)
     if from_float.any():
         floats = out[from_float].astype("float64")
         # whole floats below 2**53 are exact integers: keep the column int64 so that the
@@ -318,7 +410,8 @@ def _validate_bool(s: pd.Series, name: str, spec: ColumnSpec) -> pd.Series:
         elif isinstance(v, numbers.Real) and not isinstance(v, str) and v in (0, 1):
             out[pos] = bool(v)
         else:
-            raise _bad(name, expected, s.index[pos], v)
+            pos, v, hint = _text_culprit(values, pos, _looks_boolean)
+            raise _bad(name, expected, s.index[pos], v, hint)
     return pd.Series(out, index=s.index, name=name)
 
 
@@ -365,8 +458,26 @@ _VALIDATORS = {
 }
 
 
+#: An angle column whose positive values all lie at or below this looks like radians (30° = 0.5236 rad).
+RADIANS_MAX = 0.53
+#: ... once it has this many distinct positive values (a design at one small angle is legal).
+_RADIANS_MIN_DISTINCT = 3
+
+
+def _check_not_radians(angle: pd.Series) -> None:
+    positive = angle[angle > 0]
+    if positive.nunique() >= _RADIANS_MIN_DISTINCT and positive.max() <= RADIANS_MAX:
+        label = positive.index[int(np.argmax(positive.to_numpy()))]
+        raise ValueError(
+            f"angle_deg looks like radians: its {positive.nunique()} distinct positive values all lie in "
+            f"(0, {RADIANS_MAX}] (30° is 0.524 rad); row {_fmt_label(label)} has the largest, "
+            f"{float(positive.max())!r}. Convert with numpy.degrees, or pass check_radians=False if these "
+            "really are degrees"
+        )
+
+
 def validate_trials(
-    df: pd.DataFrame, *, require_outcome: bool = True, strict: bool = False
+    df: pd.DataFrame, *, require_outcome: bool = True, strict: bool = False, check_radians: bool = True
 ) -> pd.DataFrame:
     """Check a trials table against :data:`TRIALS_SCHEMA` and return it typed.
 
@@ -386,6 +497,10 @@ def validate_trials(
         outcome columns that are present are checked either way.
     strict : bool, default False
         If True, columns outside the schema are an error (named in it).
+    check_radians : bool, default True
+        Refuse an ``angle_deg`` column that looks like radians: at least three
+        distinct positive values, all at most :data:`RADIANS_MAX`. False accepts
+        such a table (a study of ramps below half a degree).
 
     Returns
     -------
@@ -440,6 +555,8 @@ def validate_trials(
                 f"row {_fmt_label(result.index[pos])} has success={bool(succ[pos])}, "
                 f"failure_reason={result['failure_reason'].iloc[pos]!r}"
             )
+    if check_radians and "angle_deg" in result.columns:
+        _check_not_radians(result["angle_deg"])
     return result
 
 
@@ -447,32 +564,65 @@ _PARQUET_SUFFIXES = (".parquet", ".pq")
 
 
 def load_trials(
-    path: str | os.PathLike, *, require_outcome: bool = True, strict: bool = False
+    path: str | os.PathLike, *, require_outcome: bool = True, strict: bool = False,
+    trial_ids: str = "verify", check_radians: bool = True,
 ) -> pd.DataFrame:
     """Read a trials table from Parquet or CSV (by suffix) and validate it.
+
+    A file with no rows is refused (it is almost always a failed export). A CSV
+    column named ``Unnamed: 0`` -- a pandas index written by ``to_csv`` without
+    ``index=False`` -- is kept as an extra column, with a warning.
 
     Parameters
     ----------
     path : path-like
         A ``.parquet``/``.pq`` or ``.csv`` file.
-    require_outcome, strict : bool
+    require_outcome, strict, check_radians : bool
         Passed to :func:`validate_trials`.
+    trial_ids : {"verify", "keep"}, default "verify"
+        ``"verify"``: every ``trial_id`` must be :func:`make_trial_ids` of its row
+        (an edited or rounded export is caught here, naming the row). ``"keep"``:
+        ids are taken as given and only their uniqueness is checked (a physical
+        robot's own trial numbers).
 
     Returns
     -------
     pandas.DataFrame
         The validated table.
     """
+    if trial_ids not in ("verify", "keep"):
+        raise ValueError(f"trial_ids must be 'verify' or 'keep'; got {trial_ids!r}")
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix in _PARQUET_SUFFIXES:
-        df = pd.read_parquet(path)
-    elif suffix == ".csv":
-        # trial_id is text even when a hash prefix happens to be all digits.
-        df = pd.read_csv(path, dtype={"trial_id": "str", "failure_reason": "str"})
-    else:
+    if suffix not in _PARQUET_SUFFIXES + (".csv",):
         raise ValueError(f"path must end in .parquet, .pq or .csv; got {path.name!r}")
-    return validate_trials(df, require_outcome=require_outcome, strict=strict)
+    if not path.is_file():
+        raise FileNotFoundError(f"no trials file at {path}")
+    try:
+        if suffix in _PARQUET_SUFFIXES:
+            df = pd.read_parquet(path)
+        else:
+            # trial_id is text even when a hash prefix happens to be all digits.
+            df = pd.read_csv(path, dtype={"trial_id": "str", "failure_reason": "str"})
+    except pd.errors.EmptyDataError:
+        raise ValueError(f"{path} is empty; a trials table needs a header row and at least one trial") from None
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        kind = "Parquet" if suffix in _PARQUET_SUFFIXES else "CSV"
+        raise ValueError(f"{path} is not a readable {kind} trials table ({type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else ''})") from exc
+    if len(df) == 0:
+        raise ValueError(f"{path} holds no trials (a header only); a trials table needs at least one row")
+    stray = [c for c in df.columns if str(c).startswith("Unnamed: ")]
+    if stray:
+        warnings.warn(f"{path.name} has column(s) {', '.join(map(repr, stray))}: a pandas index saved by "
+                      "to_csv without index=False? Kept as an extra column", UserWarning, stacklevel=2)
+    try:
+        table = validate_trials(df, require_outcome=require_outcome, strict=strict, check_radians=check_radians)
+    except ValueError as exc:
+        raise ValueError(f"{path.name}: {exc}") from None
+    if trial_ids == "verify":
+        check_trial_ids(table, path.name)
+    return table
 
 
 def save_trials(

@@ -60,6 +60,8 @@ class DatasetSpec:
     seed: int
     arguments: dict
     build: Callable[["DatasetSpec", int, bool], pd.DataFrame]
+    #: "verify": ids are make_trial_ids of the rows; "keep": ids of another scheme, checked unique.
+    trial_ids: str = "verify"
 
 
 def _sobol(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
@@ -108,7 +110,8 @@ DATASETS: dict[str, DatasetSpec] = {
         DatasetSpec("slices", "Ki/Kd at Kp=1 without ice; the paper's worked cases on ice at 13.5°", 7,
                     {"n_kikd": 256, "case_angle_deg": 13.5, "case_repeats": 30}, _slices),
         DatasetSpec("effects", "one Sobol design, nominal and each effect switched on, same seeds", 99,
-                    {"n": 256, "values": EFFECT_TEST_VALUES}, _effects),
+                    {"n": 256, "values": EFFECT_TEST_VALUES}, _effects,
+                    trial_ids="keep"),  # ids "<trial hash>-<effect>": one trial under each effect
     )
 }
 
@@ -143,4 +146,4 @@ def load_dataset(name: str, data_dir: Path | str = DATA_DIR) -> pd.DataFrame:
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing; regenerate it with `make data`")
     verify_provenance(path)
-    return load_trials(path)
+    return load_trials(path, trial_ids=DATASETS[name].trial_ids)

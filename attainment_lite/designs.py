@@ -1,15 +1,14 @@
-"""Designs over the feature-parameter space X: which trials to run, with stable ids.
+"""Designs over the feature-parameter space X: which trials to run.
 
 A *design* is a table of trials to run: the point x = (ice, angle_deg, kp, ki, kd)
 (axes and ranges from :mod:`attainment_lite.space`) and a per-trial seed, keyed by
-a ``trial_id`` that hashes both, so that the same trial has the same id in every
-design and every run. Grid, Sobol, Latin-hypercube and given-point designs are
+a ``trial_id`` that hashes both (:func:`attainment_lite.data.make_trial_ids`), so
+that the same trial has the same id in every design and every run. Grid, Sobol, Latin-hypercube and given-point designs are
 built here; :func:`attainment_lite.sweep.run_sweep` runs them.
 """
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import math
 import numbers
@@ -18,7 +17,7 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .data import OUTCOME_COLUMNS, TRIALS_SCHEMA, validate_trials
+from .data import OUTCOME_COLUMNS, TRIALS_SCHEMA, check_trial_ids, make_trial_ids, validate_trials
 from .lazy import LazyModule
 from .space import AXES, DESIGN_SPACE
 from .validation import check_positive_int, check_seed
@@ -28,7 +27,6 @@ pd = LazyModule("pandas")
 
 __all__ = [
     "DESIGN_COLUMNS",
-    "make_trial_ids",
     "grid_design",
     "sobol_design",
     "lhs_design",
@@ -38,47 +36,6 @@ __all__ = [
 
 #: Columns of a design table, in order.
 DESIGN_COLUMNS: tuple[str, ...] = ("trial_id",) + AXES + ("seed",)
-
-_TRIAL_ID_SCHEME = "attainment_lite.trial/v1"
-_TRIAL_ID_HEX = 16  # 64 bits: a collision among a million trials has odds ~3e-8
-
-
-# --------------------------------------------------------------------------- ids
-
-
-def make_trial_ids(frame: pd.DataFrame) -> pd.Series:
-    """Stable ids for the trials in ``frame``: a hash of the inputs and seed.
-
-    The id is the first 16 hex digits of the SHA-1 of the exact inputs
-    (floats by their hexadecimal form), so it is the same on every machine and
-    in every design that contains the trial, and changes if any input changes
-    by one ulp.
-
-    Parameters
-    ----------
-    frame : pandas.DataFrame
-        With columns ``ice``, ``angle_deg``, ``kp``, ``ki``, ``kd``, ``seed``.
-
-    Returns
-    -------
-    pandas.Series of str
-        Indexed like ``frame``.
-    """
-    missing = [c for c in AXES + ("seed",) if c not in frame.columns]
-    if missing:
-        raise ValueError(f"make_trial_ids needs column(s) {', '.join(missing)}")
-    ice = frame["ice"].to_numpy()
-    floats = [frame[c].to_numpy(dtype="float64") for c in AXES[1:]]
-    seed = frame["seed"].to_numpy()
-    ids = []
-    for i in range(len(frame)):
-        key = "|".join(
-            [_TRIAL_ID_SCHEME, str(int(ice[i]))]
-            + [float(col[i]).hex() for col in floats]
-            + [str(int(seed[i]))]
-        )
-        ids.append(hashlib.sha1(key.encode()).hexdigest()[:_TRIAL_ID_HEX])
-    return pd.Series(ids, index=frame.index, name="trial_id", dtype="str")
 
 # ----------------------------------------------------------------------- checks
 
@@ -399,13 +356,5 @@ def check_design(design) -> pd.DataFrame:
     design = validate_trials(design, require_outcome=False)
     if "seed" not in design.columns:
         raise ValueError("design is missing column 'seed' (a sweep needs a seed per trial)")
-    expected = make_trial_ids(design)
-    bad = (expected != design["trial_id"]).to_numpy()
-    if bad.any():
-        pos = int(np.argmax(bad))
-        raise ValueError(
-            f"trial_id must be make_trial_ids() of the row's inputs and seed; row "
-            f"{design.index[pos]} has {design['trial_id'].iloc[pos]!r}, expected "
-            f"{expected.iloc[pos]!r} (inputs edited after the design was made?)"
-        )
+    check_trial_ids(design, "design")
     return design

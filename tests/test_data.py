@@ -16,6 +16,7 @@ from attainment_lite.data import (
     KEY_COLUMNS,
     OPTIONAL_COLUMNS,
     OUTCOME_COLUMNS,
+    RADIANS_MAX,
     TRIALS_SCHEMA,
     load_trials,
     save_trials,
@@ -61,6 +62,9 @@ def trials_tables(draw, min_rows=1, max_rows=8):
         "progress_fraction": col(_finite(0, 1)),
         "lateral_m": col(_finite(-1e3, 1e3)),
     })
+    positive = df["angle_deg"][df["angle_deg"] > 0]
+    if positive.nunique() >= 3 and positive.max() <= RADIANS_MAX:
+        df.loc[df.index[0], "angle_deg"] = 30.0  # such a column reads as radians and is refused by design
     if draw(st.booleans()):
         df["wall_s"] = col(st.one_of(_finite(0, 1e3), st.just(math.nan)))
     if draw(st.booleans()):
@@ -110,7 +114,7 @@ def test_valid_tables_round_trip_unchanged_through_save_and_load(df, tmp_path):
     valid = validate_trials(df)
     pd.testing.assert_frame_equal(valid, df, check_dtype=True)
     path = save_trials(df, tmp_path / "trials.parquet")
-    pd.testing.assert_frame_equal(load_trials(path), df)
+    pd.testing.assert_frame_equal(load_trials(path, trial_ids="keep"), df)  # random ids, not hashes
 
 
 @HYPOTHESIS
@@ -272,7 +276,7 @@ def test_csv_round_trip_keeps_digit_only_ids_and_exact_floats(tmp_path):
     df = validate_trials(_table().assign(trial_id=[f"{i:016d}" for i in range(20)]))
     path = tmp_path / "trials.csv"
     df.to_csv(path, index=False)
-    pd.testing.assert_frame_equal(load_trials(path), df)
+    pd.testing.assert_frame_equal(load_trials(path, trial_ids="keep"), df)
 
 
 def test_load_and_save_check_the_suffix(tmp_path):
@@ -296,3 +300,119 @@ def test_non_dataframe_and_duplicate_columns_are_refused():
     dup = pd.concat([df, df[["kp"]]], axis=1)
     with pytest.raises(ValueError, match="column names must be unique; repeated: kp"):
         validate_trials(dup)
+
+
+# ----------------------------------------------------- reliability: units, ids, culprit rows
+
+
+def _real_trials(n=12) -> pd.DataFrame:
+    from attainment_lite.datasets import load_dataset
+
+    return load_dataset("sweep400").head(n).copy()
+
+
+def test_an_angle_column_that_looks_like_radians_is_refused_with_a_hint():
+    df = _real_trials()
+    df["angle_deg"] = np.radians(df["angle_deg"])
+    with pytest.raises(ValueError, match=r"angle_deg looks like radians.*numpy.degrees"):
+        validate_trials(df)
+    assert validate_trials(df, check_radians=False)["angle_deg"].max() < 0.53
+
+
+def test_small_angles_that_cannot_be_radians_are_kept():
+    df = _real_trials(4)
+    df["angle_deg"] = [0.0, 0.0, 0.4, 0.4]  # one small angle: a design, not a unit slip
+    validate_trials(df)
+    df["angle_deg"] = [0.1, 0.2, 0.3, 12.0]
+    validate_trials(df)
+
+
+def test_load_checks_trial_ids_against_the_inputs_naming_the_row(tmp_path):
+    df = _real_trials()
+    df.loc[df.index[5], "kp"] = round(df["kp"].iloc[5], 3)  # a rounded export
+    path = tmp_path / "edited.csv"
+    df.to_csv(path, index=False)
+    with pytest.raises(ValueError, match=r"edited.csv row 5 .*inputs edited or rounded"):
+        load_trials(path)
+    assert len(load_trials(path, trial_ids="keep")) == len(df)
+    with pytest.raises(ValueError, match="trial_ids must be 'verify' or 'keep'"):
+        load_trials(path, trial_ids="recompute")
+
+
+@pytest.mark.parametrize("column, value, expected", [
+    ("kp", "abc", "kp must be a number; row 3 has 'abc'"),
+    ("success", "yes", r"success must be boolean \(True/False, or 0/1\); row 3 has 'yes'"),
+    ("seed", "seven", "seed must be a number; row 3 has 'seven'"),
+])
+def test_a_bad_text_cell_in_a_csv_is_named_not_the_first_row(tmp_path, column, value, expected):
+    df = _real_trials().astype({column: object})
+    df.loc[df.index[3], column] = value
+    path = tmp_path / "bad.csv"
+    df.to_csv(path, index=False)
+    with pytest.raises(ValueError, match=expected):
+        load_trials(path)
+
+
+def test_numbers_stored_as_text_are_refused_as_text():
+    df = _real_trials()
+    df["kp"] = df["kp"].astype(str)
+    with pytest.raises(ValueError, match=r"kp must be a number; row 0 has '.*' \(text, not a value"):
+        validate_trials(df)
+
+
+def test_an_empty_csv_or_a_header_only_table_is_refused_naming_the_file(tmp_path):
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    with pytest.raises(ValueError, match="empty.csv is empty"):
+        load_trials(empty)
+    header = tmp_path / "header.csv"
+    _real_trials().head(0).to_csv(header, index=False)
+    with pytest.raises(ValueError, match="header.csv holds no trials"):
+        load_trials(header)
+    corrupt = tmp_path / "corrupt.parquet"
+    corrupt.write_bytes(b"PAR1 not a parquet file")
+    with pytest.raises(ValueError, match="corrupt.parquet is not a readable Parquet"):
+        load_trials(corrupt)
+
+
+def test_a_stray_csv_index_column_loads_with_a_warning(tmp_path):
+    path = tmp_path / "indexed.csv"
+    _real_trials().to_csv(path)  # index written as "Unnamed: 0"
+    with pytest.warns(UserWarning, match="'Unnamed: 0'.*index=False"):
+        table = load_trials(path)
+    assert "Unnamed: 0" in table.columns
+
+
+_CORRUPTIONS = st.one_of(st.text(max_size=6), st.sampled_from(["", "nan", "-1", "1e400", "True", "0.5", "31"]),
+                         st.floats(-1e3, 1e3).map(repr))
+_UNDETECTABLE_IF_VALID = ("time_s", "progress_m", "progress_fraction", "lateral_m", "wall_s")
+
+
+@HYPOTHESIS
+@given(data=st.data())
+def test_one_corrupted_csv_cell_gives_an_error_naming_its_row_or_the_same_table(data, tmp_path):
+    """Any one cell of a real trials CSV replaced by arbitrary text: an error that names that
+    row, or a table identical to the original. The trial id hashes the inputs, so no edit of an
+    input passes; the outcome floats have no such check, so a different valid number there
+    passes by design (and must change nothing else)."""
+    original = _real_trials(8)
+    path = tmp_path / "trials.csv"
+    original.to_csv(path, index=False)
+    reference = load_trials(path)
+    row = data.draw(st.integers(0, len(original) - 1))
+    column = data.draw(st.sampled_from(list(original.columns)))
+    text = data.draw(_CORRUPTIONS)
+    lines = path.read_text().splitlines()
+    cells = lines[row + 1].split(",")
+    cells[list(original.columns).index(column)] = text.replace(",", ";").replace("\n", " ").replace("\r", " ")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines[:row + 1] + [",".join(cells)] + lines[row + 2:]) + "\n")
+    try:
+        table = load_trials(bad)
+    except ValueError as exc:
+        assert f"row {row} " in str(exc) or f"row {row}," in str(exc) or str(exc).endswith(f"row {row}"), str(exc)
+        return
+    if column in _UNDETECTABLE_IF_VALID:
+        pd.testing.assert_frame_equal(table.drop(columns=column), reference.drop(columns=column))
+    else:
+        pd.testing.assert_frame_equal(table, reference)

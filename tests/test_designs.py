@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from attainment_lite.data import TRIALS_SCHEMA, validate_trials
-from attainment_lite.designs import DESIGN_COLUMNS, grid_design, lhs_design, make_trial_ids, points_design, sobol_design
+from attainment_lite.data import make_trial_ids
+from attainment_lite.designs import DESIGN_COLUMNS, grid_design, lhs_design, points_design, sobol_design
 from attainment_lite.space import AXES, DESIGN_SPACE
 
 
