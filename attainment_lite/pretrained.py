@@ -110,12 +110,15 @@ def train_pretrained(path: str | os.PathLike | None = None, *, recipe: dict | No
 
 
 def load_pretrained(path: str | os.PathLike = MODEL_PATH):
-    """The committed model (eval mode, CPU) and its meta, after checking its sidecar's SHA-256."""
+    """The committed model (eval mode, CPU) and its meta, after checking its sidecar's SHA-256.
+
+    :func:`attainment_lite.vae.load_checkpoint` does the check (and refuses NaN weights
+    or a foreign file); here the sidecar is required, so a model without one is refused
+    with a FileNotFoundError.
+    """
     from . import vae
-    from .provenance import verify_provenance
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing; retrain it with `make model`")
-    verify_provenance(path)
-    return vae.load_checkpoint(path)
+    return vae.load_checkpoint(path, require_sidecar=True)

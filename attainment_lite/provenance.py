@@ -14,6 +14,7 @@ import hashlib
 import json
 import os
 import platform
+import re
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -23,7 +24,8 @@ from . import __version__
 from .atomic import atomic_write_text
 from .validation import check_seed
 
-__all__ = ["write_provenance", "verify_provenance", "provenance_path", "sha256_file", "utc_timestamp"]
+__all__ = ["write_provenance", "verify_provenance", "read_sidecar", "check_digest", "provenance_path", "sha256_file",
+           "utc_timestamp"]
 
 
 def utc_timestamp() -> str:
@@ -132,6 +134,50 @@ def write_provenance(
     return out
 
 
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+def read_sidecar(path: str | os.PathLike) -> dict:
+    """The record of a data file's provenance sidecar, checked to be one.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the sidecar is missing.
+    ValueError
+        Naming the sidecar, if it is unreadable, truncated, not a JSON object, or has
+        no SHA-256 digest.
+    """
+    side = provenance_path(Path(path))
+    if not side.is_file():
+        raise FileNotFoundError(f"no provenance sidecar {side.name} beside {path}")
+    what = "the JSON object with a 'sha256' digest that write_provenance writes"
+    try:
+        record = json.loads(side.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"provenance sidecar {side} is unreadable ({type(exc).__name__}: {exc}); "
+                         f"expected {what}") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"provenance sidecar {side} holds a JSON {type(record).__name__}, not an object; "
+                         f"expected {what}")
+    digest = record.get("sha256")
+    if not isinstance(digest, str) or not _SHA256.fullmatch(digest.lower()):
+        raise ValueError(f"provenance sidecar {side} has no SHA-256 digest (64 hex digits) under 'sha256'; "
+                         f"got {digest!r}; expected {what}")
+    return record
+
+
+def check_digest(path: str | os.PathLike, actual: str, record: dict) -> None:
+    """Refuse a file whose SHA-256 ``actual`` differs from its sidecar ``record``'s."""
+    recorded = record["sha256"].lower()
+    if actual != recorded:
+        raise ValueError(
+            f"{path} has sha256 {actual[:12]}..., its provenance records "
+            f"{recorded[:12]}...; the file changed after it was made "
+            f"(regenerate with {record.get('generator')!r})"
+        )
+
+
 def verify_provenance(path: str | os.PathLike) -> dict:
     """Check a data file against its provenance sidecar.
 
@@ -149,19 +195,10 @@ def verify_provenance(path: str | os.PathLike) -> dict:
         changed after it was made; regenerate it with the recorded generator.
     """
     path = Path(path)
-    side = provenance_path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no data file at {path}")
-    if not side.is_file():
-        raise FileNotFoundError(f"no provenance sidecar {side.name} beside {path}")
-    record = json.loads(side.read_text(encoding="utf-8"))
-    actual = sha256_file(path)
-    if record.get("sha256") != actual:
-        raise ValueError(
-            f"{path.name} has sha256 {actual[:12]}..., its provenance records "
-            f"{str(record.get('sha256'))[:12]}...; the file changed after it was made "
-            f"(regenerate with {record.get('generator')!r})"
-        )
+    record = read_sidecar(path)
+    check_digest(path, sha256_file(path), record)
     n = _n_rows(path)
     if record.get("n_rows") != n:
         raise ValueError(f"{path.name} has {n} rows, its provenance records {record.get('n_rows')}")

@@ -14,6 +14,8 @@ torch is imported with this module; the rest of the package does not need it.
 
 from __future__ import annotations
 
+import hashlib
+import io
 import os
 import pickle
 import time
@@ -26,6 +28,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from .atomic import atomic_write
+from .provenance import check_digest, provenance_path, read_sidecar
 from .validation import check_positive_int, check_real
 
 __all__ = ["BetaVAE", "train_vae", "encode", "decode", "traverse", "save_checkpoint", "load_checkpoint",
@@ -363,23 +366,112 @@ def save_checkpoint(model: BetaVAE, path: str | os.PathLike, *, meta: dict | Non
     return path
 
 
-def load_checkpoint(path: str | os.PathLike, *, device=None) -> tuple[BetaVAE, dict]:
-    """Read a checkpoint written by :func:`save_checkpoint`; the model is in eval mode.
+def _read_checked(path: Path, require_sidecar: bool) -> bytes:
+    """The bytes of ``path``, checked against the SHA-256 of its sidecar where it has one.
+
+    The bytes hashed are the bytes then loaded, so the file cannot change between check and load.
+    """
+    has_sidecar = provenance_path(path).exists()
+    if require_sidecar and not has_sidecar:
+        raise FileNotFoundError(f"no provenance sidecar {provenance_path(path).name} beside {path}")
+    record = read_sidecar(path) if has_sidecar else None
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{path} is not a readable checkpoint ({type(exc).__name__}: {exc})") from exc
+    if record is not None:
+        check_digest(path, hashlib.sha256(data).hexdigest(), record)
+    return data
+
+
+def _check_state_dict(path: Path, state, reference: dict, cfg: dict, expected: str) -> None:
+    """Keys, types and shapes exactly those of ``reference`` (a fresh model's), and finite weights."""
+    if not isinstance(state, dict):
+        raise ValueError(f"{path} has a state_dict of type {type(state).__name__}, not a dict; {expected}")
+    missing = [k for k in reference if k not in state]
+    unexpected = sorted((k for k in state if k not in reference), key=str)
+    if missing or unexpected:
+        parts = ([f"missing key(s) {missing}"] if missing else []) + (
+            [f"unexpected key(s) {unexpected}"] if unexpected else [])
+        raise ValueError(f"{path} does not fit the BetaVAE architecture of config {cfg}: {'; '.join(parts)}; "
+                         f"{expected}")
+    for key, ref in reference.items():
+        value = state[key]
+        if not isinstance(value, torch.Tensor):
+            raise ValueError(f"{path} does not fit the BetaVAE architecture: {key} is a {type(value).__name__}, "
+                             f"not a tensor; {expected}")
+        if tuple(value.shape) != tuple(ref.shape):
+            raise ValueError(f"{path} does not fit the BetaVAE architecture of config {cfg}: {key} has shape "
+                             f"{tuple(value.shape)}, expected {tuple(ref.shape)}; {expected}")
+        if value.is_floating_point() != ref.is_floating_point() or value.is_complex():
+            raise ValueError(f"{path} does not fit the BetaVAE architecture: {key} has dtype {value.dtype}, "
+                             f"expected {ref.dtype}; {expected}")
+    for key, value in state.items():
+        if value.is_floating_point():
+            bad = ~torch.isfinite(value)
+            if bad.any():
+                word = "NaN" if torch.isnan(value).any() else "inf"
+                raise ValueError(f"{path}: weights must be finite; {key} holds {word} "
+                                 f"({int(bad.sum())} of {value.numel()} values); the training diverged or the "
+                                 f"file was damaged")
+
+
+def load_checkpoint(path: str | os.PathLike, *, device=None, require_sidecar: bool = False
+                    ) -> tuple[BetaVAE, dict]:
+    """Read a checkpoint written by :func:`save_checkpoint`, checked; the model is in eval mode.
+
+    The checks, in order:
+
+    1. If a provenance sidecar ``<path>.provenance.json`` exists beside the file
+       (:func:`attainment_lite.provenance.provenance_path`), the file's SHA-256 must be
+       the one it records; the bytes hashed are the bytes loaded.  With
+       ``require_sidecar=True`` the sidecar must exist.
+    2. The file holds the dict :func:`save_checkpoint` writes: its format tag, a
+       config :class:`BetaVAE` accepts, a state dict whose every value is a tensor
+       with exactly the keys and shapes of ``BetaVAE(**config)``, and a ``meta``
+       that is a dict of plain data (None, bool, numbers, strings, lists, dicts).
+    3. Every floating tensor (weights and batch-norm statistics) is finite.
+
+    Only the sidecar catches a changed byte inside the weights: torch's zip records
+    carry CRC-32 checksums, but ``torch.load`` does not check them (measured with
+    torch 2.13), so without a sidecar a flipped byte in a weight loads silently as an
+    altered -- usually still finite -- weight.
+
+    Parameters
+    ----------
+    path : path-like
+        The checkpoint.
+    device : str or torch.device, optional
+        Where to put the model; CPU by default.
+    require_sidecar : bool, default False
+        Refuse a checkpoint that has no provenance sidecar (as
+        :func:`attainment_lite.pretrained.load_pretrained` does for the committed model).
+
+    Returns
+    -------
+    model : BetaVAE
+        In eval mode.
+    meta : dict
+        The checkpoint's ``meta``, a fresh copy.
 
     Raises
     ------
     ValueError
-        If the file is not such a checkpoint (unreadable bytes, a foreign pickle, a
-        state dict of another architecture, missing keys), naming the file.
+        Naming the file: if the file is not such a checkpoint (unreadable bytes, a
+        foreign pickle, a state dict of another architecture, missing keys, a non-dict
+        meta), if a weight is NaN or infinite (naming the first such tensor), or if the
+        file's SHA-256 differs from its sidecar's (it changed after it was made).
+        Naming the sidecar: if the sidecar is not a JSON object with a SHA-256 digest.
     FileNotFoundError
-        If there is no file at ``path``.
+        If there is no file at ``path``, or ``require_sidecar`` and no sidecar beside it.
     """
     path = Path(path)
     expected = f"expected a Beta-VAE checkpoint written by save_checkpoint (format {CHECKPOINT_FORMAT!r})"
     if not path.is_file():
         raise FileNotFoundError(f"no checkpoint file at {path}")
+    data = _read_checked(path, require_sidecar)
     try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
+        blob = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
     except (pickle.UnpicklingError, RuntimeError, EOFError, OSError, ValueError, TypeError,
             AttributeError, ImportError, KeyError, IndexError) as exc:
         raise ValueError(f"{path} is not a readable checkpoint ({type(exc).__name__}: "
@@ -395,14 +487,26 @@ def load_checkpoint(path: str | os.PathLike, *, device=None) -> tuple[BetaVAE, d
     keys = {"latent_dim", "beta", "dropout", "recon", "dropout_layers"}
     if not isinstance(cfg, dict) or set(cfg) != keys:
         raise ValueError(f"{path} has config {cfg!r}; {expected} with {', '.join(sorted(keys))}")
+    meta = blob["meta"]
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: meta must be a dict of plain data (None, bool, numbers, strings, lists and "
+                         f"dicts); got {type(meta).__name__}; {expected}")
+    try:
+        meta = _plain(meta)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}; {expected}") from exc
     try:
         model = BetaVAE(**cfg)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{path} has a config BetaVAE refuses ({exc}); {expected}") from exc
+    _check_state_dict(path, blob["state_dict"], model.state_dict(), cfg, expected)
+    try:
         model.load_state_dict(blob["state_dict"], strict=True)
     except (RuntimeError, ValueError, TypeError, AttributeError) as exc:
         raise ValueError(f"{path} does not fit the BetaVAE architecture ({str(exc).splitlines()[0]}); "
                          f"{expected}") from exc
     model.eval()
-    return model.to(_device(device) if device is not None else torch.device("cpu")), dict(blob["meta"])
+    return model.to(_device(device) if device is not None else torch.device("cpu")), meta
 
 
 # ---------------------------------------------------------------------------------------------

@@ -50,6 +50,14 @@ def test_a_changed_model_file_is_refused(tmp_path):
         load_pretrained(tmp_path / "missing.pt")
 
 
+def test_the_committed_model_needs_its_sidecar(tmp_path):
+    copy = tmp_path / "vae.pt"
+    shutil.copy(MODEL_PATH, copy)
+    vae.load_checkpoint(copy)  # a plain checkpoint may lack a sidecar...
+    with pytest.raises(FileNotFoundError, match="no provenance sidecar vae.pt.provenance.json"):
+        load_pretrained(copy)  # ...the committed model may not
+
+
 def test_retraining_writes_a_checkpoint_with_its_sidecar(tmp_path):
     recipe = dict(RECIPE, n_images=40, n_train=32, epochs=1, beta_warmup_epochs=1, batch_size=16)
     path = train_pretrained(tmp_path / "tiny.pt", recipe=recipe, cache_dir=tmp_path, progress=False)

@@ -4,13 +4,19 @@ Training runs at tiny sizes through the same code path as the book's full run.
 """
 
 import argparse
+import json
+import math
 import pickle
+import re
+import struct
+import zipfile
 
 import numpy as np
 import pytest
 import torch
 
 from attainment_lite.images import make_images
+from attainment_lite.provenance import provenance_path, write_provenance
 from attainment_lite.vae import (BetaVAE, by_hand, choose_latents, collapsed_latents, decode,
                                  encode, load_checkpoint, mutual_information_matrix,
                                  save_checkpoint, train_vae, traverse)
@@ -135,6 +141,151 @@ def test_a_file_that_is_not_a_checkpoint_is_refused_naming_it(tmp_path, kind):
 def test_meta_that_cannot_be_loaded_safely_is_refused(tmp_path):
     with pytest.raises(ValueError, match="meta"):
         save_checkpoint(BetaVAE(latent_dim=4), tmp_path / "m.pt", meta={"x": _Foreign()})
+
+
+# -- integrity of checkpoints: structure, finite weights, the sidecar's checksum --------------
+
+
+def _small_checkpoint(path, meta=None):
+    torch.manual_seed(0)
+    return save_checkpoint(BetaVAE(latent_dim=4), path, meta={"note": "small"} if meta is None else meta)
+
+
+def _rewrite(path, change):
+    """Load a checkpoint's raw dict, let ``change`` edit it, save it back (no checks on the way)."""
+    blob = torch.load(path, weights_only=True)
+    change(blob)
+    torch.save(blob, path)
+
+
+def _flip_a_weight_byte(path):
+    """Flip one byte in the middle of the largest tensor record of the zip; return that record's name."""
+    raw = bytearray(path.read_bytes())
+    with zipfile.ZipFile(path) as zf:
+        big = max(zf.infolist(), key=lambda i: i.file_size)
+    assert big.compress_type == zipfile.ZIP_STORED and "/data/" in big.filename
+    name_len, extra_len = struct.unpack("<HH", raw[big.header_offset + 26:big.header_offset + 30])
+    start = big.header_offset + 30 + name_len + extra_len
+    raw[start + big.file_size // 2] ^= 0xFF
+    path.write_bytes(bytes(raw))
+    return big.filename
+
+
+@pytest.mark.parametrize("key, value, word", [("encoder.0.weight", math.nan, "NaN"),
+                                              ("to_stats.bias", math.inf, "inf"),
+                                              ("encoder.1.running_var", -math.inf, "inf")])
+def test_checkpoint_with_non_finite_weights_is_refused_naming_the_tensor(tmp_path, key, value, word):
+    path = _small_checkpoint(tmp_path / "bad.pt")
+
+    def poison(blob):
+        blob["state_dict"][key].view(-1)[0] = value
+        blob["state_dict"]["decoder.9.weight"].view(-1)[0] = math.nan  # a later one: the first is named
+
+    _rewrite(path, poison)
+    with pytest.raises(ValueError, match=re.escape(str(path))) as info:
+        load_checkpoint(path)
+    assert f"weights must be finite; {key} holds {word}" in str(info.value)
+    assert "decoder.9.weight" not in str(info.value)
+
+
+def test_checkpoint_with_nan_weights_is_refused_naming_the_tensor(tmp_path):
+    path = _small_checkpoint(tmp_path / "nan.pt")
+    _rewrite(path, lambda blob: blob["state_dict"]["encoder.0.weight"].view(-1).__setitem__(3, math.nan))
+    with pytest.raises(ValueError, match=r"nan\.pt.*weights must be finite; encoder\.0\.weight holds NaN"):
+        load_checkpoint(path)
+
+
+@pytest.mark.parametrize("meta, expected", [([1, 2], "meta must be a dict"),
+                                            ("a note", "meta must be a dict"),
+                                            ({1: "a"}, "meta keys must be strings"),
+                                            ({"w": torch.zeros(2)}, "got Tensor")])
+def test_checkpoint_whose_meta_is_not_a_dict_of_plain_data_is_refused_naming_the_file(tmp_path, meta, expected):
+    path = _small_checkpoint(tmp_path / "meta.pt")
+    _rewrite(path, lambda blob: blob.__setitem__("meta", meta))
+    with pytest.raises(ValueError, match=re.escape(str(path))) as info:
+        load_checkpoint(path)
+    assert expected in str(info.value)
+
+
+@pytest.mark.parametrize("change, expected", [
+    (lambda sd: sd.__setitem__("to_stats.bias", [0.0] * 8), "to_stats.bias is a list, not a tensor"),
+    (lambda sd: sd.__setitem__("encoder.0.extra", torch.zeros(1)), "unexpected key(s) ['encoder.0.extra']"),
+    (lambda sd: sd.pop("from_z.bias"), "missing key(s) ['from_z.bias']"),
+    (lambda sd: sd.__setitem__("from_z.bias", torch.zeros(3)), "from_z.bias has shape (3,), expected (512,)"),
+])
+def test_checkpoint_whose_state_dict_is_not_this_architectures_is_refused_naming_the_file(tmp_path, change,
+                                                                                         expected):
+    path = _small_checkpoint(tmp_path / "sd.pt")
+    _rewrite(path, lambda blob: change(blob["state_dict"]))
+    with pytest.raises(ValueError, match=re.escape(str(path))) as info:
+        load_checkpoint(path)
+    assert expected in str(info.value)
+
+
+def test_a_good_checkpoint_with_its_sidecar_loads(tmp_path):
+    path = _small_checkpoint(tmp_path / "good.pt", meta={"seed": 0, "scores": [0.5, 1.0]})
+    write_provenance(path, generator="test", arguments={}, seed=0)
+    model, meta = load_checkpoint(path)
+    assert meta == {"seed": 0, "scores": [0.5, 1.0]} and model.latent_dim == 4 and not model.training
+    assert load_checkpoint(path, require_sidecar=True)[1] == meta
+
+
+def test_a_checkpoint_changed_after_its_sidecar_was_written_is_refused(tmp_path):
+    path = _small_checkpoint(tmp_path / "m.pt")
+    write_provenance(path, generator="test", arguments={}, seed=0)
+    _flip_a_weight_byte(path)
+    with pytest.raises(ValueError, match=re.escape(str(path))) as info:
+        load_checkpoint(path)
+    assert "sha256" in str(info.value) and "changed after it was made" in str(info.value)
+    # the checksum is checked before the content: a replaced file is refused for that, not for its NaNs
+    _small_checkpoint(path)
+    _rewrite(path, lambda blob: blob["state_dict"]["encoder.0.weight"].view(-1).__setitem__(0, math.nan))
+    with pytest.raises(ValueError, match="changed after it was made"):
+        load_checkpoint(path)
+
+
+@pytest.mark.parametrize("kind", ["truncated", "list", "no_sha256", "sha256_not_a_digest", "binary"])
+def test_a_corrupt_sidecar_is_refused_naming_it(tmp_path, kind):
+    path = _small_checkpoint(tmp_path / "m.pt")
+    side = write_provenance(path, generator="test", arguments={}, seed=0)
+    record = json.loads(side.read_text())
+    if kind == "truncated":
+        side.write_text(side.read_text()[:40])
+    elif kind == "list":
+        side.write_text(json.dumps([record]))
+    elif kind == "no_sha256":
+        del record["sha256"]
+        side.write_text(json.dumps(record))
+    elif kind == "sha256_not_a_digest":
+        record["sha256"] = 12
+        side.write_text(json.dumps(record))
+    elif kind == "binary":
+        side.write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(ValueError, match=re.escape(str(side))):
+        load_checkpoint(path)
+
+
+def test_a_required_sidecar_that_is_missing_is_an_error(tmp_path):
+    path = _small_checkpoint(tmp_path / "m.pt")
+    assert not provenance_path(path).exists()
+    load_checkpoint(path)  # optional by default
+    with pytest.raises(FileNotFoundError, match=re.escape(provenance_path(path).name)):
+        load_checkpoint(path, require_sidecar=True)
+
+
+def test_a_flipped_weight_byte_without_a_sidecar_loads_altered_weights_silently(tmp_path):
+    """Measured on torch 2.13: the zip's CRC-32 of a tensor record is not checked on load.
+
+    So only a sidecar catches such a change (see the test above); if torch starts
+    checking, this test fails and load_checkpoint's docstring must say so instead.
+    """
+    path = _small_checkpoint(tmp_path / "m.pt")
+    before = torch.load(path, weights_only=True)["state_dict"]
+    _flip_a_weight_byte(path)
+    model, _ = load_checkpoint(path)  # no error: torch does not see it
+    after = model.state_dict()
+    changed = [k for k in before if not torch.equal(before[k], after[k])]
+    assert len(changed) == 1 and torch.isfinite(after[changed[0]]).all()
 
 
 def test_choice_picks_the_latent_that_carries_each_factor():
