@@ -5,6 +5,11 @@
                           [--n-jobs 2 | --scheduler tcp://host:8786]
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
     attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
+
+A user error -- a value outside the space X, an output name that cannot be written, an
+unknown data set, an unreachable scheduler -- is one line on stderr and exit status 2,
+found before any work starts where it can be; ``--debug`` shows its traceback. Any
+other exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -13,8 +18,23 @@ import argparse
 import json
 import sys
 
+#: What a user's mistake raises (a bug raises anything else).
+USER_ERRORS = (ValueError, OSError, RuntimeError)
+
+
+def _check_point(args) -> None:
+    """The trial's x and seed inside the space's limits, before PyBullet starts."""
+    from .space import X_AXES
+    from .validation import check_real, check_seed
+
+    for name in ("angle_deg", "kp", "ki", "kd"):
+        spec = X_AXES[name]
+        check_real(getattr(args, name), f"--{name.replace('_', '-')}", low=spec.low, high=spec.high, hint=spec.hint)
+    check_seed(args.seed, "--seed")
+
 
 def _trial(args) -> int:
+    _check_point(args)
     from .trial import run_trial
 
     result = run_trial(args.ice, args.angle_deg, args.kp, args.ki, args.kd, args.seed)
@@ -24,38 +44,55 @@ def _trial(args) -> int:
 
 def _sweep(args) -> int:
     from . import designs, sweep
+    from .data import check_parquet_path, save_trials
     from .provenance import write_provenance
-    from .data import save_trials
 
+    out = check_parquet_path(args.out, "--out")
+    store = sweep.SweepStore(args.store) if args.store else None
+    if store is not None and store.path.exists() and not store.path.is_dir():
+        raise ValueError(f"--store {store.path} is a file; a store is a folder")
     make = {"sobol": designs.sobol_design, "lhs": designs.lhs_design}[args.design]
     design = make(args.n, seed=args.seed, n_repeats=args.repeats)
     client = None
     if args.scheduler:
         from dask.distributed import Client
 
-        client = Client(args.scheduler)
+        try:
+            client = Client(args.scheduler, timeout=args.connect_timeout_s)
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"cannot reach the dask scheduler at {args.scheduler} within "
+                             f"{args.connect_timeout_s:g} s ({type(exc).__name__}: {exc})") from None
     try:
-        trials = sweep.run_sweep(design, args.store, n_jobs=args.n_jobs, client=client)
+        trials = sweep.run_sweep(design, store, n_jobs=args.n_jobs, client=client)
     finally:
         if client is not None:
             client.close()
-    save_trials(trials, args.out)
-    write_provenance(args.out, generator="attainment-lite sweep", seed=args.seed,
-                           arguments={"design": args.design, "n": args.n, "repeats": args.repeats})
-    print(f"{len(trials)} trials -> {args.out}")
+    save_trials(trials, out)
+    write_provenance(out, generator="attainment-lite sweep", seed=args.seed,
+                     arguments={"design": args.design, "n": args.n, "repeats": args.repeats})
+    print(f"{len(trials)} trials -> {out}")
     return 0
 
 
 def _data(args) -> int:
     from .datasets import DATASETS, make_dataset
 
-    for name in args.names or list(DATASETS):
+    names = args.names or list(DATASETS)
+    unknown = [n for n in names if n not in DATASETS]
+    if unknown:
+        raise ValueError(f"unknown data set(s) {', '.join(map(repr, unknown))}; the committed ones are "
+                         f"{', '.join(DATASETS)}")
+    for name in names:
         path = make_dataset(name, n_jobs=args.n_jobs)
         print(f"{name} -> {path}")
     return 0
 
 
 def _model(args) -> int:
+    from pathlib import Path
+
+    if args.out is not None and Path(args.out).suffix != ".pt":
+        raise ValueError(f"--out must end in .pt (a torch checkpoint); got {Path(args.out).name!r}")
     from .pretrained import train_pretrained
 
     path = train_pretrained(args.out)
@@ -65,6 +102,7 @@ def _model(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="attainment-lite", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a user error too")
     sub = parser.add_subparsers(dest="command", required=True)
 
     t = sub.add_parser("trial", help="run one trial and print its result as JSON")
@@ -84,6 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--store", default=None, help="resumable store directory (a killed sweep resumes)")
     s.add_argument("--n-jobs", type=int, default=2, help="local worker processes")
     s.add_argument("--scheduler", default=None, help="dask.distributed scheduler address to run on")
+    s.add_argument("--connect-timeout-s", type=float, default=10.0, help="seconds to wait for the scheduler")
     s.set_defaults(func=_sweep)
 
     d = sub.add_parser("data", help="regenerate committed data sets under data/")
@@ -99,7 +138,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except USER_ERRORS as exc:
+        if args.debug:
+            raise
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"attainment-lite {args.command}: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"attainment-lite {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -45,6 +45,7 @@ __all__ = [
     "validate_trials",
     "load_trials",
     "save_trials",
+    "check_parquet_path",
     "atomic_write_parquet",
 ]
 
@@ -625,6 +626,21 @@ def load_trials(
     return table
 
 
+def check_parquet_path(path: str | os.PathLike, name: str = "path") -> Path:
+    """A path a trials table can be saved to: a ``.parquet``/``.pq`` name in a folder that exists or
+    can be made, and not a folder itself. Checked before work starts, so a long sweep is not lost
+    at the end to a typo in its output name."""
+    path = Path(path)
+    if path.suffix.lower() not in _PARQUET_SUFFIXES:
+        raise ValueError(f"{name} must end in .parquet or .pq; got {path.name!r}")
+    if path.is_dir():
+        raise ValueError(f"{name} {path} is a folder; give a file name ending in .parquet")
+    parent = next((p for p in (path.parent, *path.parent.parents) if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise ValueError(f"{name} {path} lies below {parent}, which is a file, not a folder")
+    return path
+
+
 def save_trials(
     df: pd.DataFrame, path: str | os.PathLike, *, require_outcome: bool = True
 ) -> Path:
@@ -647,9 +663,7 @@ def save_trials(
     pathlib.Path
         The path written.
     """
-    path = Path(path)
-    if path.suffix.lower() not in _PARQUET_SUFFIXES:
-        raise ValueError(f"path must end in .parquet or .pq; got {path.name!r}")
+    path = check_parquet_path(path)
     table = validate_trials(df, require_outcome=require_outcome)
     atomic_write_parquet(table, path)
     return path

@@ -34,3 +34,16 @@ def test_provenance_needs_the_sidecar(tmp_path):
     pd.DataFrame({"a": [1]}).to_parquet(path)
     with pytest.raises(FileNotFoundError, match="provenance"):
         verify_provenance(path)
+
+
+@pytest.mark.parametrize("text, match", [
+    ('{"sha256": "ab', "is unreadable"),
+    ("[1, 2, 3]", "holds a JSON list, not an object"),
+    ('{"generator": "x"}', "has no SHA-256 digest"),
+])
+def test_a_corrupt_sidecar_is_named(tmp_path, text, match):
+    path = tmp_path / "x.parquet"
+    pd.DataFrame({"a": [1]}).to_parquet(path)
+    (tmp_path / "x.parquet.provenance.json").write_text(text)
+    with pytest.raises(ValueError, match=f"x.parquet.provenance.json .*{match}"):
+        verify_provenance(path)
