@@ -9,7 +9,8 @@ each owns and what it may import.
 - Data: ``data`` (the trials table), ``metrics`` (scores of probabilities).
 - The simulator: ``world``, ``controller``, ``trial``, ``effects`` (physical effects
   and the twin).
-- Runs: ``designs``, ``provenance``, ``runners``, ``sweep``, ``datasets``.
+- Runs: ``designs``, ``provenance``, ``runners``, ``sweep``, ``datasets``, ``measured``
+  (measured trials and a twin as a stand-in robot).
 - Perception: ``images``, ``vae``, ``features``, ``pretrained``, ``mapping``.
 - The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``.
 - Entry points: ``cli`` (the command line) and ``booktools`` (what runs the book:

@@ -3,6 +3,7 @@
     attainment-lite trial --ice 1 --angle-deg 13.5 --kp 0.5 --ki 1e-5 --kd 0 --seed 0
     attainment-lite sweep --design sobol --n 400 --seed 0 --out trials.parquet [--store DIR]
                           [--n-jobs 2 | --scheduler tcp://host:8786]
+    attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
     attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
 
@@ -74,6 +75,33 @@ def _sweep(args) -> int:
     return 0
 
 
+def _measure(args) -> int:
+    from pathlib import Path
+
+    from .effects import Twin
+    from .measured import load_measured, measure_twin, parse_effects
+    from .validation import check_positive_int, check_seed
+
+    out = Path(args.out)
+    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise ValueError(f"--out must end in .csv, .parquet or .pq; got {out.name!r}")
+    if out.parent.exists() and not out.parent.is_dir():
+        raise ValueError(f"--out {out} lies below {out.parent}, which is a file, not a folder")
+    effects = parse_effects(args.twin)
+    Twin(effects)  # names and values checked before any trial runs
+    n = check_positive_int(args.n, "--n")
+    seed = check_seed(args.seed, "--seed")
+    table = measure_twin(effects, n, seed, n_jobs=args.n_jobs)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    from .atomic import atomic_write
+
+    with atomic_write(out, "wb") as fh:
+        table.to_csv(fh, index=False) if out.suffix.lower() == ".csv" else table.to_parquet(fh, index=False)
+    load_measured(out, min_trials=1)  # what was written reads back as a measured file
+    print(f"{len(table)} measured trials ({int(table['success'].sum())} successes) -> {out}")
+    return 0
+
+
 def _data(args) -> int:
     from .datasets import DATASETS, make_dataset
 
@@ -124,6 +152,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scheduler", default=None, help="dask.distributed scheduler address to run on")
     s.add_argument("--connect-timeout-s", type=float, default=10.0, help="seconds to wait for the scheduler")
     s.set_defaults(func=_sweep)
+
+    e = sub.add_parser("measure", help="a stand-in robot: run a twin with hidden effects, write a measured file")
+    e.add_argument("--twin", default="nominal",
+                   help="effects as name=value, comma-separated (e.g. 'payload=25,control_latency=0.05')")
+    e.add_argument("--n", type=int, required=True, help="number of measured trials (a Sobol design)")
+    e.add_argument("--seed", type=int, required=True)
+    e.add_argument("--out", required=True, help="measured file to write (.csv, .parquet)")
+    e.add_argument("--n-jobs", type=int, default=2, help="local worker processes")
+    e.set_defaults(func=_measure)
 
     d = sub.add_parser("data", help="regenerate committed data sets under data/")
     d.add_argument("names", nargs="*", help="data sets (default: all)")

@@ -43,6 +43,7 @@ __all__ = [
     "make_trial_ids",
     "check_trial_ids",
     "validate_trials",
+    "read_table",
     "load_trials",
     "save_trials",
     "check_parquet_path",
@@ -478,7 +479,8 @@ def _check_not_radians(angle: pd.Series) -> None:
 
 
 def validate_trials(
-    df: pd.DataFrame, *, require_outcome: bool = True, strict: bool = False, check_radians: bool = True
+    df: pd.DataFrame, *, require_outcome: bool = True, strict: bool = False, check_radians: bool = True,
+    required: tuple[str, ...] | None = None,
 ) -> pd.DataFrame:
     """Check a trials table against :data:`TRIALS_SCHEMA` and return it typed.
 
@@ -498,6 +500,11 @@ def validate_trials(
         outcome columns that are present are checked either way.
     strict : bool, default False
         If True, columns outside the schema are an error (named in it).
+    required : tuple of str, optional
+        The columns that must be present, instead of the key and input columns
+        (and the outcomes, with ``require_outcome``): measured trials, for one,
+        need no seed and no trial id. Schema columns that are present are
+        checked either way.
     check_radians : bool, default True
         Refuse an ``angle_deg`` column that looks like radians: at least three
         distinct positive values, all at most :data:`RADIANS_MAX`. False accepts
@@ -522,10 +529,13 @@ def validate_trials(
     if not df.columns.is_unique:
         dups = sorted({str(c) for c in df.columns[df.columns.duplicated()]})
         raise ValueError(f"column names must be unique; repeated: {', '.join(dups)}")
-    required = KEY_COLUMNS + INPUT_COLUMNS + (OUTCOME_COLUMNS if require_outcome else ())
+    what = "trials" if require_outcome else "design/input"
+    if required is None:
+        required = KEY_COLUMNS + INPUT_COLUMNS + (OUTCOME_COLUMNS if require_outcome else ())
+    else:
+        what = "measured-trials" if "success" in required else "given"
     missing = [c for c in required if c not in df.columns]
     if missing:
-        what = "design/input" if not require_outcome else "trials"
         raise ValueError(
             f"missing required column(s) {', '.join(repr(c) for c in missing)} "
             f"(a {what} table needs {', '.join(required)})"
@@ -564,15 +574,48 @@ def validate_trials(
 _PARQUET_SUFFIXES = (".parquet", ".pq")
 
 
+def read_table(path: str | os.PathLike) -> pd.DataFrame:
+    """A table file's rows, read but not validated: the one reader of trials files.
+
+    By suffix, ``.parquet``/``.pq`` or ``.csv`` (``trial_id`` and the reasons read as
+    text, even when a hash prefix is all digits). A missing, empty, header-only or
+    unreadable file is an error naming it; a CSV column named ``Unnamed: 0`` -- a
+    pandas index written without ``index=False`` -- is kept, with a warning.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in _PARQUET_SUFFIXES + (".csv",):
+        raise ValueError(f"path must end in .parquet, .pq or .csv; got {path.name!r}")
+    if not path.is_file():
+        raise FileNotFoundError(f"no trials file at {path}")
+    try:
+        if suffix in _PARQUET_SUFFIXES:
+            df = pd.read_parquet(path)
+        else:
+            df = pd.read_csv(path, dtype={"trial_id": "str", "failure_reason": "str", "reason": "str"})
+    except pd.errors.EmptyDataError:
+        raise ValueError(f"{path} is empty; a trials table needs a header row and at least one trial") from None
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        kind = "Parquet" if suffix in _PARQUET_SUFFIXES else "CSV"
+        raise ValueError(f"{path} is not a readable {kind} trials table ({type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else ''})") from exc
+    if len(df) == 0:
+        raise ValueError(f"{path} holds no trials (a header only); a trials table needs at least one row")
+    stray = [c for c in df.columns if str(c).startswith("Unnamed: ")]
+    if stray:
+        warnings.warn(f"{path.name} has column(s) {', '.join(map(repr, stray))}: a pandas index saved by "
+                      "to_csv without index=False? Kept as an extra column", UserWarning, stacklevel=3)
+    return df
+
+
 def load_trials(
     path: str | os.PathLike, *, require_outcome: bool = True, strict: bool = False,
     trial_ids: str = "verify", check_radians: bool = True,
 ) -> pd.DataFrame:
     """Read a trials table from Parquet or CSV (by suffix) and validate it.
 
-    A file with no rows is refused (it is almost always a failed export). A CSV
-    column named ``Unnamed: 0`` -- a pandas index written by ``to_csv`` without
-    ``index=False`` -- is kept as an extra column, with a warning.
+    The file is read by :func:`read_table` (which refuses a file with no rows and
+    warns of a stray CSV index column).
 
     Parameters
     ----------
@@ -594,29 +637,7 @@ def load_trials(
     if trial_ids not in ("verify", "keep"):
         raise ValueError(f"trial_ids must be 'verify' or 'keep'; got {trial_ids!r}")
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in _PARQUET_SUFFIXES + (".csv",):
-        raise ValueError(f"path must end in .parquet, .pq or .csv; got {path.name!r}")
-    if not path.is_file():
-        raise FileNotFoundError(f"no trials file at {path}")
-    try:
-        if suffix in _PARQUET_SUFFIXES:
-            df = pd.read_parquet(path)
-        else:
-            # trial_id is text even when a hash prefix happens to be all digits.
-            df = pd.read_csv(path, dtype={"trial_id": "str", "failure_reason": "str"})
-    except pd.errors.EmptyDataError:
-        raise ValueError(f"{path} is empty; a trials table needs a header row and at least one trial") from None
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
-        kind = "Parquet" if suffix in _PARQUET_SUFFIXES else "CSV"
-        raise ValueError(f"{path} is not a readable {kind} trials table ({type(exc).__name__}: "
-                         f"{str(exc).splitlines()[0] if str(exc) else ''})") from exc
-    if len(df) == 0:
-        raise ValueError(f"{path} holds no trials (a header only); a trials table needs at least one row")
-    stray = [c for c in df.columns if str(c).startswith("Unnamed: ")]
-    if stray:
-        warnings.warn(f"{path.name} has column(s) {', '.join(map(repr, stray))}: a pandas index saved by "
-                      "to_csv without index=False? Kept as an extra column", UserWarning, stacklevel=2)
+    df = read_table(path)
     try:
         table = validate_trials(df, require_outcome=require_outcome, strict=strict, check_radians=check_radians)
     except ValueError as exc:

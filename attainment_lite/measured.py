@@ -1,0 +1,155 @@
+"""Measured trials: a physical robot's (or its twin's) table, loaded and checked.
+
+A user who ran trials on a real robot brings a CSV or Parquet file with a row per
+trial: the point x (``ice``, ``angle_deg``, ``kp``, ``ki``, ``kd``) and the outcome
+``success``. Optional columns: ``failure_reason`` (or ``reason``, its name in a
+measured file), values of :data:`attainment_lite.data.FAILURE_REASONS`, which
+separates causes that success alone cannot; ``trial_id``, the robot's own trial
+names, which must be unique; any other column, kept as it is. Repeated rows at the
+same x are legal: repeats are real.
+
+Every check of the trials schema applies (:func:`attainment_lite.data.validate_trials`),
+and these besides: the point must lie in the design space that the simulator was
+explored on (a gain below Kp = 0.01 has no simulated neighbour), both outcomes must
+occur, and there must be enough trials for the method that reads them. Nothing is
+coerced: a bad cell is an error that names the column, the first bad row and what
+is expected.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .data import read_table, validate_trials
+from .space import AXES, DESIGN_SPACE
+from .validation import check_positive_int
+
+__all__ = ["MEASURED_COLUMNS", "MIN_MEASURED_TRIALS", "validate_measured", "load_measured", "parse_effects",
+           "measure_twin"]
+
+#: The columns a measured table must have.
+MEASURED_COLUMNS: tuple[str, ...] = AXES + ("success",)
+#: Fewest trials a diagnosis accepts by default: below it a test has no power worth the name.
+MIN_MEASURED_TRIALS = 20
+
+
+def _in_design_space(table: pd.DataFrame, source: str) -> None:
+    for axis in AXES:
+        lo, hi = DESIGN_SPACE[axis]
+        col = table[axis].to_numpy(dtype=float)
+        bad = (col < lo) | (col > hi)
+        if bad.any():
+            pos = int(np.argmax(bad))
+            raise ValueError(
+                f"{source}: {axis} must lie in the design space [{lo:g}, {hi:g}] that the simulator was "
+                f"explored on; row {table.index[pos]!r} has {float(col[pos])!r}"
+            )
+
+
+def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS,
+                      source: str = "measured table") -> pd.DataFrame:
+    """Check a measured table and return it typed (see the module docstring for the rules).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The measured trials.
+    min_trials : int
+        Fewest trials accepted (the method that reads them may need more).
+    source : str
+        How errors name the table (a file name).
+
+    Returns
+    -------
+    pandas.DataFrame
+        A new table: the schema's columns typed, ``reason`` renamed ``failure_reason``,
+        a ``trial_id`` (``m0``, ``m1``, ...) added when the file has none, other
+        columns kept.
+    """
+    min_trials = check_positive_int(min_trials, "min_trials")
+    if not isinstance(df, pd.DataFrame):
+        raise TypeError(f"{source} must be a pandas DataFrame; got {type(df).__name__}")
+    table = df.copy()
+    if "reason" in table.columns:
+        if "failure_reason" in table.columns:
+            raise ValueError(f"{source} has both 'reason' and 'failure_reason'; give the failure reason once")
+        table = table.rename(columns={"reason": "failure_reason"})
+    if "trial_id" not in table.columns:
+        table.insert(0, "trial_id", [f"m{i}" for i in range(len(table))])
+    try:
+        table = validate_trials(table, required=MEASURED_COLUMNS)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+    if len(table) < min_trials:
+        raise ValueError(f"{source} has {len(table)} trials; at least {min_trials} are needed")
+    _in_design_space(table, source)
+    successes = int(table["success"].sum())
+    if successes in (0, len(table)):
+        only = "successes" if successes else "failures"
+        raise ValueError(f"{source} holds {only} only ({len(table)} trials); comparing it with the simulator "
+                         "needs both outcomes")
+    return table
+
+
+def load_measured(path: str | os.PathLike, *, min_trials: int = MIN_MEASURED_TRIALS) -> pd.DataFrame:
+    """Read a measured-trials file (``.csv``, ``.parquet`` or ``.pq``) and check it.
+
+    The file's own trial ids are kept (they are not the simulator's hashes); see
+    :func:`validate_measured` for what is checked.
+    """
+    path = Path(path)
+    raw = read_table(path)
+    return validate_measured(raw, min_trials=min_trials, source=path.name)
+
+
+def parse_effects(text: str) -> dict[str, float]:
+    """``"payload=25,control_latency=0.05"`` as ``{"payload": 25.0, "control_latency": 0.05}``.
+
+    ``""`` or ``"nominal"`` is the nominal world. Effect names and values are checked
+    by :class:`attainment_lite.effects.Twin`; here only the form.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"effects must be text such as 'payload=25'; got {type(text).__name__}")
+    if text.strip() in ("", "nominal"):
+        return {}
+    effects: dict[str, float] = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ValueError(f"each effect must read name=value (e.g. payload=25); got {item.strip()!r}")
+        if name in effects:
+            raise ValueError(f"effect {name!r} is given twice")
+        try:
+            effects[name] = float(value)
+        except ValueError:
+            raise ValueError(f"effect {name!r} needs a number after '='; got {value.strip()!r}") from None
+    return effects
+
+
+def measure_twin(effects: dict[str, float], n: int, seed: int, *, n_jobs: int = 2,
+                 progress: bool = True) -> pd.DataFrame:
+    """A stand-in for a physical robot: ``n`` trials of a twin on a Sobol design, as a measured table.
+
+    The twin (:class:`attainment_lite.effects.Twin`) is the nominal world with
+    ``effects`` switched on. The table has what a physical robot's log would have --
+    ``trial_id``, the point x, ``success``, ``reason`` and the trial's ``time_s`` -- and
+    nothing that names the effects, so it can be diagnosed blind. A real user's file
+    goes through the same :func:`load_measured`.
+    """
+    from .designs import sobol_design
+    from .effects import Twin
+    from .sweep import run_sweep
+
+    twin = Twin(dict(effects))
+    design = sobol_design(n, seed=seed)
+    trials = run_sweep(design, runner=twin, n_jobs=n_jobs, progress=progress)
+    table = trials[["ice", "angle_deg", "kp", "ki", "kd", "success", "failure_reason", "time_s"]].copy()
+    table.insert(0, "trial_id", [f"m{i:04d}" for i in range(len(table))])
+    table = table.rename(columns={"failure_reason": "reason"})
+    table["reason"] = table["reason"].astype(str)
+    return table.reset_index(drop=True)
