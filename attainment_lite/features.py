@@ -3,9 +3,11 @@
 The paper fits its attainment region over latent values picked from the Beta-VAE.
 To compare that region with one fitted on the simulator's true features, each
 chosen latent is read out in its feature's units, fitted on labelled simulated
-images: the ice latent by a logistic curve (giving P[ice], in [0, 1]) and the
-angle latent by a monotone (isotonic) or linear fit in degrees, clipped to the
-schema's [0, 30]°.  :func:`learned_features` then turns a trials table into the one a
+images: the ice latent by a logistic curve (giving P[ice], in [0, 1], thresholded
+at 0.5 into the 0/1 ice the performance model takes, as the paper thresholds its
+mapped ice at the map's midpoint) and the angle latent by a monotone (isotonic) or
+linear fit in degrees, clipped to the schema's [0, 30]°.  :func:`learned_features`
+then turns a trials table into the one a
 robot that only *sees* would have: every trial's on-board image rendered, encoded
 and read out.  :func:`region_cost` scores the two regions on the same held-out
 trials.
@@ -21,10 +23,12 @@ from sklearn.utils.validation import check_is_fitted
 
 from .space import X_AXES
 
-__all__ = ["LatentReadout", "ice_classifier", "angle_regressor", "ice_accuracy", "angle_fit", "readout_on_halves",
-           "learned_features", "region_cost"]
+__all__ = ["ICE_THRESHOLD", "LatentReadout", "ice_classifier", "angle_regressor", "ice_accuracy", "angle_fit",
+           "readout_on_halves", "learned_features", "region_cost"]
 
 _ANGLE_LIMITS = (X_AXES["angle_deg"].low, X_AXES["angle_deg"].high)
+#: P[ice] at and above which the read-out says ice: the midpoint, where the paper thresholds its mapped ice.
+ICE_THRESHOLD = 0.5
 
 
 def ice_classifier():
@@ -47,11 +51,11 @@ def angle_regressor(method: str = "isotonic", name: str = "angle_method"):
 
 
 class LatentReadout(TransformerMixin, BaseEstimator):
-    """Read the chosen latents as features: ``ice`` as P[ice] and ``angle_deg`` in degrees.
+    """Read the chosen latents as features: ``ice`` as 0/1 (and its probability) and ``angle_deg`` in degrees.
 
     A scikit-learn transformer whose target is the factors table: ``fit(z, factors)``,
     and ``transform(z)`` returns the feature table (a DataFrame, as the performance
-    model takes it).
+    model takes it: ice 0 or 1).
 
     Parameters
     ----------
@@ -114,14 +118,20 @@ class LatentReadout(TransformerMixin, BaseEstimator):
         return self
 
     def transform(self, z) -> pd.DataFrame:
-        """Feature table (``ice`` = P[ice] in [0, 1], ``angle_deg`` in [0, 30]) for latents ``z``."""
+        """Feature table for latents ``z``: ``ice``, ``ice_probability`` and ``angle_deg``.
+
+        ``ice_probability`` is the logistic read-out's P[ice] in [0, 1]; ``ice`` is 1
+        where it reaches :data:`ICE_THRESHOLD` and 0 elsewhere, the indicator a
+        performance model is fitted on; ``angle_deg`` is in [0, 30].
+        """
         check_is_fitted(self, msg="this LatentReadout is not fitted yet; call fit(z, factors) first")
         z = self._check_z(z)
         if z.shape[1] != self.n_features_in_:
             raise ValueError(f"z has {z.shape[1]} latents; the read-out was fitted on {self.n_features_in_}")
         p_ice = self.ice_classifier_.predict_proba(z[:, [self.ice_latent]])[:, 1]
         angle = self.angle_regressor_.predict(z[:, [self.angle_latent]])
-        return pd.DataFrame({"ice": p_ice, "angle_deg": np.clip(angle, *_ANGLE_LIMITS)})
+        return pd.DataFrame({"ice": (p_ice >= ICE_THRESHOLD).astype(int), "ice_probability": p_ice,
+                             "angle_deg": np.clip(angle, *_ANGLE_LIMITS)})
 
     def score(self, z, factors: pd.DataFrame) -> dict:
         """Held-out quality of the read-out: ice accuracy, angle R² and mean absolute error (°)."""
@@ -130,7 +140,7 @@ class LatentReadout(TransformerMixin, BaseEstimator):
         out = self.transform(z)
         ice = factors["ice"].to_numpy().astype(int)
         angle = factors["angle_deg"].to_numpy(dtype=float)
-        return {"ice_accuracy": float(((out["ice"].to_numpy() >= 0.5).astype(int) == ice).mean()),
+        return {"ice_accuracy": float((out["ice"].to_numpy() == ice).mean()),
                 "angle_r2": float(r2_score(angle, out["angle_deg"])),
                 "angle_mae_deg": float(mean_absolute_error(angle, out["angle_deg"])),
                 "n_images": int(len(z))}
@@ -160,9 +170,11 @@ def learned_features(trials: pd.DataFrame, model, readout: LatentReadout, *, see
 
     Every row's on-board image is rendered (:func:`attainment_lite.images.images_for_features`,
     pose jitter and noise from ``seed``), encoded by ``model`` and read out by
-    ``readout``.  The result is ``trials`` with ``ice`` and ``angle_deg`` replaced
-    by the learned values and the true ones kept as ``ice_true`` and
-    ``angle_deg_true``.
+    ``readout``.  The result is ``trials`` with ``ice`` (0 or 1, P[ice] thresholded
+    at :data:`ICE_THRESHOLD`) and ``angle_deg`` replaced by the learned values, the
+    read-out's P[ice] added as ``ice_probability``, and the true values kept as
+    ``ice_true`` and ``angle_deg_true``.  A performance model fits on it as on
+    trials; ``ice_probability`` is for its ``ice="probability"`` reading.
     """
     from .images import images_for_features
     from .vae import encode
@@ -173,6 +185,7 @@ def learned_features(trials: pd.DataFrame, model, readout: LatentReadout, *, see
     out["ice_true"] = trials["ice"]
     out["angle_deg_true"] = trials["angle_deg"]
     out["ice"] = seen["ice"].to_numpy()
+    out["ice_probability"] = seen["ice_probability"].to_numpy()
     out["angle_deg"] = seen["angle_deg"].to_numpy()
     return out
 

@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["OKABE_ITO", "SURFACE_COLOURS", "show_images", "plot_image_grid", "plot_traversal", "plot_mi_matrix",
            "plot_trajectories", "plot_success_curve", "plot_effect_signatures", "PAPER_PANELS",
-           "PAPER_WORKED_GAINS", "HIDDEN_TREATMENTS", "slice_grid", "hidden_points", "region_map",
+           "PAPER_WORKED_GAINS", "HIDDEN_TREATMENTS", "ICE_READINGS", "slice_grid", "hidden_points", "region_map",
            "plot_region_slice", "plot_paper_panels"]
 
 OKABE_ITO = {
@@ -212,9 +212,12 @@ HIDDEN_TREATMENTS = {
             "title (a scrambled Sobol set, ice taken as 0 and 1); hatched with a black edge: max p̂ ≥ η, "
             "some such setting attains (the region's projection)."),
 }
+#: How a slice reads ice, shown or held: ``"binary"`` 0 or 1, ``"probability"`` P[ice] with the mixture.
+ICE_READINGS = ("binary", "probability")
 _TITLE_PREFIX = {"share": "share over", "max": "max p̂ over"}
 _COLOUR_MAPS = {"fixed": "cividis", "share": "viridis", "max": "cividis"}
 _BLOCK_ROWS = 1 << 17  # rows a call to predict_success: ~5 MB of inputs
+_BAND_GAP = 1e-3  # contours cross between two ice bands within this distance of their common edge
 
 
 def _colour_label(hidden: str, eta: float) -> str:
@@ -228,6 +231,40 @@ def _check_hidden(hidden) -> str:
     return hidden
 
 
+def _check_ice(ice) -> str:
+    if not isinstance(ice, str) or ice not in ICE_READINGS:
+        raise ValueError(f"ice must be 'binary' or 'probability'; got {ice!r}")
+    return ice
+
+
+def _check_fixed_ice(x_axis: str, y_axis: str, fixed: dict, ice: str) -> None:
+    """A held ice value: 0 or 1, or under ``ice="probability"`` a P[ice] in [0, 1]."""
+    from .validation import check_real
+
+    if "ice" in (x_axis, y_axis) or "ice" not in fixed:
+        return
+    if ice == "probability":
+        check_real(fixed["ice"], "fixed['ice']", low=0.0, high=1.0)
+    elif fixed["ice"] not in (0, 1):
+        raise ValueError(f"fixed['ice'] must be 0 or 1 (ice patch absent or present); got {fixed['ice']!r} — "
+                         "for a probability of ice pass ice='probability'")
+
+
+def _ask(model, points, ice: str, method: str = "predict_success", **kw) -> np.ndarray:
+    """``model.<method>(points, **kw)``; under ``ice="probability"`` the mixture over the ice state.
+
+    There the ice column holds q = P[ice], and the answer is (1 − q)·answer(ice = 0) +
+    q·answer(ice = 1) -- what :class:`~attainment_lite.regions.PerformanceModel` returns
+    for ``ice="probability"`` -- so that the model itself is only ever asked at 0 and 1.
+    """
+    ask = getattr(model, method)
+    if ice == "binary":
+        return np.asarray(ask(points, **kw))
+    q = points["ice"].to_numpy(dtype=float)
+    no_ice, iced = (np.asarray(ask(points.assign(ice=level), **kw)) for level in (0.0, 1.0))
+    return (1 - q) * no_ice + q * iced
+
+
 def _free_axes(x_axis: str, y_axis: str, fixed: dict) -> list[str]:
     """The hidden axes that ``fixed`` leaves free, in :data:`AXES` order."""
     from .space import AXES
@@ -235,8 +272,31 @@ def _free_axes(x_axis: str, y_axis: str, fixed: dict) -> list[str]:
     return [a for a in AXES if a not in (x_axis, y_axis) and a not in fixed]
 
 
-def slice_grid(x_axis: str, y_axis: str, fixed: dict, resolution: int = 60, space=None):
-    """A grid over two axes of X with the other axes fixed: (xs, ys, table of points)."""
+def slice_grid(x_axis: str, y_axis: str, fixed: dict, resolution: int = 60, space=None, *, ice: str = "binary"):
+    """A grid over two axes of X with the other axes fixed: (xs, ys, table of points).
+
+    Parameters
+    ----------
+    x_axis, y_axis : str
+        The shown axes: ``resolution`` points each over their ranges in ``space``
+        (default :data:`~attainment_lite.space.DESIGN_SPACE`) -- but a shown ice axis
+        holds just its two values, 0 and 1, unless ``ice="probability"``.
+    fixed : dict
+        A value for every hidden axis; hidden ice must be 0 or 1 unless
+        ``ice="probability"``.
+    ice : {"binary", "probability"}, default "binary"
+        ``"probability"`` reads ice as P[ice] in [0, 1]: a shown ice axis gets
+        ``resolution`` points and a held one any value in [0, 1]. Such points are
+        for a mixture over the ice state (:func:`region_map`), not for a model
+        defined at ice 0 and 1 only.
+    """
+    ice = _check_ice(ice)
+    _check_fixed_ice(x_axis, y_axis, fixed, ice)
+    return _grid(x_axis, y_axis, fixed, resolution, space, ice)
+
+
+def _grid(x_axis: str, y_axis: str, fixed: dict, resolution: int, space, ice: str):
+    """:func:`slice_grid` without the check of the held ice value (placeholders allowed)."""
     import pandas as pd
 
     from .space import AXES, DESIGN_SPACE
@@ -247,8 +307,14 @@ def slice_grid(x_axis: str, y_axis: str, fixed: dict, resolution: int = 60, spac
     missing = [a for a in AXES if a not in (x_axis, y_axis) and a not in fixed]
     if missing:
         raise ValueError(f"fixed must give a value for every hidden axis; missing {missing}")
-    xs = np.linspace(*space[x_axis], resolution)
-    ys = np.linspace(*space[y_axis], resolution)
+
+    def values(axis):
+        lo, hi = space[axis]
+        if axis == "ice" and ice == "binary":
+            return np.arange(lo, hi + 1, dtype=float)
+        return np.linspace(lo, hi, resolution)
+
+    xs, ys = values(x_axis), values(y_axis)
     gx, gy = np.meshgrid(xs, ys)
     points = pd.DataFrame({a: np.full(gx.size, float(fixed[a])) for a in AXES if a not in (x_axis, y_axis)})
     points[x_axis], points[y_axis] = gx.ravel(), gy.ravel()
@@ -314,16 +380,18 @@ def hidden_points(x_axis: str, y_axis: str, fixed: dict, n_hidden: int = 64, see
 
 
 def region_map(model, x_axis: str, y_axis: str, fixed: dict, *, hidden: str = "fixed", eta: float = 0.8,
-               resolution: int = 60, n_hidden: int = 64, seed: int = 0):
+               resolution: int = 60, n_hidden: int = 64, seed: int = 0, ice: str = "binary"):
     """The value a region slice shades, on its grid: (xs, ys, values of shape (len(ys), len(xs))).
 
     Parameters
     ----------
     model
         Anything with ``predict_success(X)`` (e.g. a fitted
-        :class:`~attainment_lite.regions.PerformanceModel`).
+        :class:`~attainment_lite.regions.PerformanceModel`); it is only ever asked
+        at ice 0 or 1.
     x_axis, y_axis : str
-        The shown axes, on ``resolution`` points each over their design ranges.
+        The shown axes, on ``resolution`` points each over their design ranges; a
+        shown ice axis is its two values 0 and 1 (see ``ice``).
     fixed : dict
         Values of hidden axes. ``"fixed"`` needs every hidden axis; ``"share"``
         and ``"max"`` hold the ones given and range over the others.
@@ -337,6 +405,12 @@ def region_map(model, x_axis: str, y_axis: str, fixed: dict, *, hidden: str = "f
         The region's threshold (used by ``"share"``).
     n_hidden, seed : int
         Size and seed of the hidden set (see :func:`hidden_points`).
+    ice : {"binary", "probability"}, default "binary"
+        ``"binary"``: ice is 0 or 1, shown or held. ``"probability"``: ice (a
+        shown axis of ``resolution`` points, or a held value) is q = P[ice], and p̂
+        is the mixture (1 − q)·p̂(ice = 0) + q·p̂(ice = 1), the success probability
+        when the ramp is iced with probability q; ``"share"`` and ``"max"`` take
+        each hidden setting's mixture.
     """
     import pandas as pd
 
@@ -344,13 +418,15 @@ def region_map(model, x_axis: str, y_axis: str, fixed: dict, *, hidden: str = "f
     from .validation import check_positive_int, check_seed
 
     hidden = _check_hidden(hidden)
+    ice = _check_ice(ice)
     n_hidden = check_positive_int(n_hidden, "n_hidden")
     seed = check_seed(seed)
+    _check_fixed_ice(x_axis, y_axis, fixed, ice)
     if hidden == "fixed":
-        xs, ys, points = slice_grid(x_axis, y_axis, fixed, resolution)
-        return xs, ys, model.predict_success(points).reshape(len(ys), len(xs))
+        xs, ys, points = _grid(x_axis, y_axis, fixed, resolution, None, ice)
+        return xs, ys, _ask(model, points, ice).reshape(len(ys), len(xs))
     spread = hidden_points(x_axis, y_axis, fixed, n_hidden, seed)
-    xs, ys, cells = slice_grid(x_axis, y_axis, {**fixed, **dict.fromkeys(spread, np.nan)}, resolution)
+    xs, ys, cells = _grid(x_axis, y_axis, {**fixed, **dict.fromkeys(spread, np.nan)}, resolution, None, ice)
     cells, settings = cells.to_numpy(), spread.to_numpy()
     columns = [AXES.index(a) for a in spread]
     per_block = max(1, _BLOCK_ROWS // len(settings))
@@ -358,14 +434,32 @@ def region_map(model, x_axis: str, y_axis: str, fixed: dict, *, hidden: str = "f
     for lo in range(0, len(cells), per_block):
         block = np.repeat(cells[lo:lo + per_block], len(settings), axis=0)
         block[:, columns] = np.tile(settings, (len(block) // len(settings), 1))
-        p = model.predict_success(pd.DataFrame(block, columns=list(AXES))).reshape(-1, len(settings))
+        p = _ask(model, pd.DataFrame(block, columns=list(AXES)), ice).reshape(-1, len(settings))
         values[lo:lo + per_block] = (p >= eta).mean(axis=1) if hidden == "share" else p.max(axis=1)
     return xs, ys, values.reshape(len(ys), len(xs))
 
 
+def _band_edges(levels: np.ndarray) -> np.ndarray:
+    """Two coordinates a hair inside each ice band [level − ½, level + ½], for contours."""
+    return np.repeat(levels, 2) + np.tile([-0.5 + _BAND_GAP, 0.5 - _BAND_GAP], len(levels))
+
+
+def _dress_axis(ax, which: str, axis: str, coords: np.ndarray, ice: str) -> None:
+    """Label and limit one axis of a slice: a binary ice axis is its bands, ticked "no ice" and "ice"."""
+    set_lim, set_label, set_ticks = ((ax.set_xlim, ax.set_xlabel, ax.set_xticks) if which == "x"
+                                     else (ax.set_ylim, ax.set_ylabel, ax.set_yticks))
+    if axis == "ice" and ice == "binary":
+        set_lim(coords[0] - 0.5, coords[-1] + 0.5)
+        set_ticks(coords, [SURFACE_LABELS[int(c)] for c in coords])
+        set_label(AXIS_LABELS[axis])
+    else:
+        set_lim(coords[0], coords[-1])
+        set_label("P[ice]" if axis == "ice" else AXIS_LABELS[axis])
+
+
 def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: float = 0.8, confidence: float = 0.95,
                       trials=None, resolution: int = 60, ax=None, title: str | None = None, colorbar: bool = False,
-                      hidden: str = "fixed", n_hidden: int = 64, seed: int = 0):
+                      hidden: str = "fixed", n_hidden: int = 64, seed: int = 0, ice: str = "binary"):
     """One 2-D slice of the attainment region with the trials on it.
 
     The paper's panels leave the axes not shown unrestricted; a slice can fix
@@ -384,28 +478,43 @@ def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: floa
     ``"share"`` and ``"max"`` add a second title line naming the axes they
     range over, and draw no probabilistic reading (``confidence`` is unused).
     Trials are drawn as failures (red crosses) and successes (grey dots).
+
+    A shown ice axis is drawn as what it is, two bands, "no ice" (cells over
+    [−0.5, 0.5]) and "ice" ([0.5, 1.5]), whose boundaries step between them.
+    ``ice="probability"`` draws it instead as a continuous axis of P[ice] with
+    the mixture of the two states (see :func:`region_map`); the probabilistic
+    reading is then the same mixture of P[p̂ > η].
     """
     ax = _axes(ax, figsize=(4.2, 3.6))
     xs, ys, values = region_map(model, x_axis, y_axis, fixed, hidden=hidden, eta=eta, resolution=resolution,
-                                n_hidden=n_hidden, seed=seed)
+                                n_hidden=n_hidden, seed=seed, ice=ice)
+    # With equal-size coordinates "auto" shading centres a cell on each grid point: an ice band spans level ± ½.
     mesh = ax.pcolormesh(xs, ys, values, cmap=_COLOUR_MAPS[hidden], vmin=0, vmax=1, shading="auto")
+    # Contours interpolate between grid points; each ice band gets its own rows, so none crosses a band.
+    cx, cy, spread = xs, ys, (lambda v: v)
+    if ice == "binary" and x_axis == "ice":
+        cx, spread = _band_edges(xs), (lambda v: np.repeat(v, 2, axis=1))
+    elif ice == "binary" and y_axis == "ice":
+        cy, spread = _band_edges(ys), (lambda v: np.repeat(v, 2, axis=0))
     # A share is a mean of booleans: exactly 1.0 where every hidden setting attains, so outline just below 1.
     level = 1 - 1e-9 if hidden == "share" else eta
-    ax.contourf(xs, ys, values, levels=[level, 1.01], colors="none", hatches=["//"])
+    ax.contourf(cx, cy, spread(values), levels=[level, 1.01], colors="none", hatches=["//"])
     if values.min() < level < values.max():
-        ax.contour(xs, ys, values, levels=[level], colors="black", linewidths=1.6)
+        ax.contour(cx, cy, spread(values), levels=[level], colors="black", linewidths=1.6)
     if hidden == "fixed":
-        _, _, points = slice_grid(x_axis, y_axis, fixed, resolution)
-        confident = model.prob_above(points, eta=eta).reshape(len(ys), len(xs))
+        _, _, points = _grid(x_axis, y_axis, fixed, resolution, None, ice)
+        confident = _ask(model, points, ice, "prob_above", eta=eta).reshape(len(ys), len(xs))
         if confident.min() < confidence < confident.max():
-            ax.contour(xs, ys, confident, levels=[confidence], colors="white", linewidths=1.2, linestyles="--")
+            ax.contour(cx, cy, spread(confident), levels=[confidence], colors="white", linewidths=1.2,
+                       linestyles="--")
     elif hidden == "share" and values.min() < 0.5 < values.max():
-        ax.contour(xs, ys, values, levels=[0.5], colors="white", linewidths=1.4, linestyles=":")
+        ax.contour(cx, cy, spread(values), levels=[0.5], colors="white", linewidths=1.4, linestyles=":")
     if trials is not None and len(trials):
         ok = trials["success"].to_numpy(bool)
         ax.scatter(trials.loc[ok, x_axis], trials.loc[ok, y_axis], s=9, c=SUCCESS_COLOUR, edgecolors="none")
         ax.scatter(trials.loc[~ok, x_axis], trials.loc[~ok, y_axis], s=14, c=FAILURE_COLOUR, marker="x", lw=0.8)
-    ax.set(xlabel=AXIS_LABELS[x_axis], ylabel=AXIS_LABELS[y_axis], xlim=(xs[0], xs[-1]), ylim=(ys[0], ys[-1]))
+    _dress_axis(ax, "x", x_axis, xs, ice)
+    _dress_axis(ax, "y", y_axis, ys, ice)
     title = title or f"{AXIS_LABELS[y_axis]} vs {AXIS_LABELS[x_axis]}"
     if hidden != "fixed":
         names = ", ".join(AXIS_LABELS[a].split(" (")[0] for a in _free_axes(x_axis, y_axis, fixed))
@@ -430,23 +539,35 @@ def _trials_on_panel(trials, x_axis, y_axis, fixed, kikd_trials=None):
 
 
 def plot_paper_panels(model, trials=None, *, kikd_trials=None, eta: float = 0.8, confidence: float = 0.95,
-                      resolution: int = 50, hidden: str = "fixed", n_hidden: int = 64, seed: int = 0):
+                      resolution: int = 50, hidden: str = "fixed", n_hidden: int = 64, seed: int = 0,
+                      ice: str = "binary"):
     """The paper's six region panels (:data:`PAPER_PANELS`) in a 2×3 figure.
 
     ``hidden="fixed"`` holds the axes not shown at the panels' values;
     ``"share"`` and ``"max"`` keep the values each title names and range over
     the hidden gains that the paper fixes at its worked values
     (:data:`PAPER_WORKED_GAINS`); see :func:`plot_region_slice`.
+
+    The paper's Kp-vs-ice and ice-vs-angle panels have a continuous ice axis
+    because its ice feature was a mapped latent (1.09 at its worked point), not
+    an indicator. Here ice is 0 or 1, so by default (``ice="binary"``) those
+    panels draw two bands, no ice and ice, and the model is asked nowhere else.
+    ``ice="probability"`` draws a continuous axis of P[ice] with the mixture
+    (1 − q)·p̂(ice = 0) + q·p̂(ice = 1): the success probability when the ramp is
+    iced with probability q -- a statement about uncertain ice, not the paper's
+    latent scale.
     """
     import matplotlib.pyplot as plt
 
     hidden = _check_hidden(hidden)
+    ice = _check_ice(ice)
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.4), constrained_layout=True)
     for ax, (title, x_axis, y_axis, fixed) in zip(axes.ravel(), PAPER_PANELS):
         if hidden != "fixed":
             fixed = {a: v for a, v in fixed.items() if a not in PAPER_WORKED_GAINS}
         shown = _trials_on_panel(trials, x_axis, y_axis, fixed, kikd_trials)
         plot_region_slice(model, x_axis, y_axis, fixed, eta=eta, confidence=confidence, trials=shown,
-                          resolution=resolution, ax=ax, title=title, hidden=hidden, n_hidden=n_hidden, seed=seed)
+                          resolution=resolution, ax=ax, title=title, hidden=hidden, n_hidden=n_hidden, seed=seed,
+                          ice=ice)
     fig.colorbar(axes[0, 0].collections[0], ax=axes, shrink=0.8, label=_colour_label(hidden, eta))
     return fig

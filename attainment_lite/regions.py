@@ -47,6 +47,17 @@ kd / 0.01; ice stays 0/1), not by the data's min/max, so a model's length-scales
 mean the same thing whatever sample it saw. :attr:`PerformanceModel.lengthscales_`
 reports them back in each feature's own units.
 
+Ice is an indicator
+-------------------
+ice is 0 or 1 (:data:`attainment_lite.space.X_AXES`), and the GP over it is only
+defined there: asked at ice = 0.5 it would interpolate the indicator and return a p̂
+that need not lie between its values at 0 and 1. So ``fit`` and every predicting
+method refuse any other value. Where the ice state is uncertain -- P[ice] = q, as a
+camera's read-out gives it -- the predicting methods take ``ice="probability"`` and
+return the mixture of the two states, (1 − q)·p̂(x | ice = 0) + q·p̂(x | ice = 1): the
+success probability when the ramp is iced with probability q. There is no fit-time
+option: a model is fitted on observed 0/1 ice.
+
 A scikit-learn classifier
 -------------------------
 :class:`PerformanceModel` is a binary classifier in scikit-learn's sense
@@ -73,7 +84,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from .metrics import check_outcomes
 from .space import AXES, X_AXES
-from .validation import check_positive_int, check_probability
+from .validation import check_positive_int, check_probability, check_real
 
 __all__ = [
     "LAPLACE_MAX_N",
@@ -92,6 +103,8 @@ GAUSSIAN_MAX_N = 5000
 _LOW = np.array([X_AXES[f].low for f in AXES], dtype=float)
 _HIGH = np.array([X_AXES[f].high for f in AXES], dtype=float)
 _SPAN = _HIGH - _LOW
+_ICE = AXES.index("ice")
+_ICE_READINGS = ("binary", "probability")
 _MIN_TRIALS = 10
 _ACTIVE_TOL = 1e-12  # |∇log p| and √W below this: the trial does not move the Laplace posterior
 
@@ -107,8 +120,20 @@ _LOG_OS_BOUNDS = (math.log(0.05), math.log(400.0))
 # ---------------------------------------------------------------------------
 
 
-def _check_X(X, what: str = "X") -> np.ndarray:
-    """Return X as an (n, 5) float array in :data:`AXES` order, or raise naming the problem."""
+def _check_ice_reading(ice) -> str:
+    if not isinstance(ice, str) or ice not in _ICE_READINGS:
+        raise ValueError(f"ice must be 'binary' or 'probability'; got {ice!r}")
+    return ice
+
+
+def _check_X(X, what: str = "X", *, binary_ice: bool = True,
+             hint: str = "for a probability of ice pass ice='probability'") -> np.ndarray:
+    """Return X as an (n, 5) float array in :data:`AXES` order, or raise naming the problem.
+
+    With ``binary_ice`` the ice column must be exactly 0 or 1; ``hint`` follows the
+    error (what to do with a probability of ice instead: by default, the predicting
+    methods' option). Without it, ice may be any probability in its limits [0, 1].
+    """
     if sparse.issparse(X):
         raise ValueError(f"{what} is a sparse matrix; a performance model needs a dense X (X.toarray())")
     try:
@@ -153,7 +178,8 @@ def _check_X(X, what: str = "X") -> np.ndarray:
     if bad.any():
         row, col = np.argwhere(bad)[0]
         label = labels[row] if labels is not None else row
-        raise ValueError(f"{what} must be finite; column {AXES[col]!r}, row {label} has {arr[row, col]!r} (NaN or inf)")
+        raise ValueError(f"{what} must be finite; column {AXES[col]!r}, row {label} has {float(arr[row, col])!r} "
+                         "(NaN or inf)")
     out = (arr < _LOW) | (arr > _HIGH)
     if out.any():
         row, col = np.argwhere(out)[0]
@@ -161,8 +187,15 @@ def _check_X(X, what: str = "X") -> np.ndarray:
         spec = X_AXES[AXES[col]]
         raise ValueError(
             f"{what} column {AXES[col]!r} must lie in [{spec.low:g}, {spec.high:g}] (the trials "
-            f"schema's range); row {label} has {arr[row, col]!r} {spec.hint}".rstrip()
+            f"schema's range); row {label} has {float(arr[row, col])!r} {spec.hint}".rstrip()
         )
+    if binary_ice:
+        fractional = (arr[:, _ICE] != 0) & (arr[:, _ICE] != 1)
+        if fractional.any():
+            row = int(np.argmax(fractional))
+            label = labels[row] if labels is not None else row
+            raise ValueError(f"{what} column 'ice' must be 0 or 1 (ice patch absent or present); "
+                             f"row {label} has {float(arr[row, _ICE])!r} — {hint}")
     return arr
 
 
@@ -456,9 +489,10 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
             v = getattr(self, name)
             if v is not None:
                 check_positive_int(v, name, why="or None")
-        if self.learning_rate is not None and not self.learning_rate > 0:
-            raise ValueError(f"learning_rate must be positive or None; got {self.learning_rate!r}")
-        Xa = _check_X(X)
+        if self.learning_rate is not None:
+            check_real(self.learning_rate, "learning_rate", low=0.0, low_open=True, hint="(or None for the default)")
+        Xa = _check_X(X, hint="a model is fitted on observed ice; threshold a probability of ice first "
+                                "(e.g. ice = P[ice] ≥ 0.5)")
         n = Xa.shape[0]
         y = np.asarray(y)
         if y.ndim == 2 and y.shape[1] == 1:
@@ -642,9 +676,17 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         self.outputscale_ = float(model.covar_module.outputscale.detach())
 
     def latent(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Posterior mean and variance of the latent f at X (probit scale for Bernoulli, outcome scale for Gaussian)."""
+        """Posterior mean and variance of the latent f at X (probit scale for Bernoulli, outcome scale for Gaussian).
+
+        ice must be 0 or 1: over an uncertain ice state the latent is a mixture of two
+        Gaussians, not one, so there is no ``ice="probability"`` reading here.
+        """
         check_is_fitted(self, msg="this PerformanceModel is not fitted yet; call fit(X, y) first")
-        Z = _scale(_check_X(X))
+        return self._latent(_check_X(X, hint="the latent takes 0/1 ice only; for a probability of ice use "
+                                              "predict_success(X, ice='probability')"))
+
+    def _latent(self, Xa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        Z = _scale(Xa)
         if self.method_ == "laplace":
             return self._latent_laplace(Z)
         return self._latent_gpytorch(Z)
@@ -679,49 +721,92 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 var[lo:lo + rows] = post.variance.numpy()
         return mu, np.maximum(var, 1e-12)
 
-    def predict_success(self, X) -> np.ndarray:
-        """p̂(x): E[Φ(f)] = Φ(μ/√(1+σ²)) for Bernoulli; the clipped posterior mean for Gaussian."""
-        mu, var = self.latent(X)
-        return self._p_from_latent(mu, var)
+    def _mixture(self, X, ice: str, value) -> np.ndarray:
+        """``value`` (of a checked (n, 5) array) at X; for ``ice="probability"`` its mixture over the ice state.
+
+        Under ``"probability"`` the ice column is q = P[ice] and the result
+        (1 − q)·value(x, ice = 0) + q·value(x, ice = 1): the model is only ever asked at 0 and 1.
+        """
+        check_is_fitted(self, msg="this PerformanceModel is not fitted yet; call fit(X, y) first")
+        binary = _check_ice_reading(ice) == "binary"
+        Xa = _check_X(X, binary_ice=binary)
+        if binary:
+            return value(Xa)
+
+        def at(level: float) -> np.ndarray:
+            state = Xa.copy()
+            state[:, _ICE] = level
+            return value(state)
+
+        q = Xa[:, _ICE]
+        return (1.0 - q) * at(0.0) + q * at(1.0)
+
+    def predict_success(self, X, *, ice: str = "binary") -> np.ndarray:
+        """p̂(x): E[Φ(f)] = Φ(μ/√(1+σ²)) for Bernoulli; the clipped posterior mean for Gaussian.
+
+        Parameters
+        ----------
+        X : DataFrame with the :data:`AXES` columns, or an (n, 5) array
+        ice : {"binary", "probability"}, default "binary"
+            ``"binary"``: ice is 0 or 1 (anything else raises). ``"probability"``: the
+            ice column is q = P[ice] ∈ [0, 1], and p̂ is the success probability when
+            the ramp is iced with probability q, (1 − q)·p̂(x | ice = 0) + q·p̂(x | ice = 1).
+        """
+        return self._mixture(X, ice, lambda Xa: self._p_from_latent(*self._latent(Xa)))
 
     def _p_from_latent(self, mu, var):
         if self.likelihood == "gaussian":
             return np.clip(mu, 0.0, 1.0)
         return special.ndtr(mu / np.sqrt(1.0 + var))
 
-    def predict_proba(self, X) -> np.ndarray:
-        """Columns [P(failure), P(success)], in the order of :attr:`classes_`."""
-        p = self.predict_success(X)
+    def predict_proba(self, X, *, ice: str = "binary") -> np.ndarray:
+        """Columns [P(failure), P(success)], in the order of :attr:`classes_`.
+
+        ``ice`` as in :meth:`predict_success`.
+        """
+        p = self.predict_success(X, ice=ice)
         return np.column_stack([1.0 - p, p])
 
-    def predict(self, X) -> np.ndarray:
-        """Predicted outcome: True where p̂(x) ≥ 0.5."""
-        return self.predict_success(X) >= 0.5
+    def predict(self, X, *, ice: str = "binary") -> np.ndarray:
+        """Predicted outcome: True where p̂(x) ≥ 0.5; ``ice`` as in :meth:`predict_success`."""
+        return self.predict_success(X, ice=ice) >= 0.5
 
-    def prob_above(self, X, eta: float = 0.8) -> np.ndarray:
+    def prob_above(self, X, eta: float = 0.8, *, ice: str = "binary") -> np.ndarray:
         """The paper's probabilistic reading P[p̂(x) > η] from the latent posterior.
 
         Bernoulli: P[Φ(f) > η] = Φ((μ - Φ⁻¹(η)) / σ); Gaussian: P[f > η] = Φ((μ - η) / σ).
+        With ``ice="probability"`` (see :meth:`predict_success`) the same mixture of the
+        two ice states' readings, (1 − q)·P[p̂(x | ice = 0) > η] + q·P[p̂(x | ice = 1) > η]:
+        the chance that the state the ramp is in attains.
         """
         eta = check_probability(eta, "eta")
-        mu, var = self.latent(X)
         threshold = special.ndtri(eta) if self.likelihood == "bernoulli" else eta
-        return special.ndtr((mu - threshold) / np.sqrt(var))
 
-    def in_region(self, X, eta: float = 0.8, reading: str = "mean", confidence: float = 0.95) -> np.ndarray:
-        """Membership of the attainment region: ``"mean"`` p̂ ≥ η; ``"probabilistic"`` P[p̂ > η] ≥ confidence."""
+        def above(Xa):
+            mu, var = self._latent(Xa)
+            return special.ndtr((mu - threshold) / np.sqrt(var))
+
+        return self._mixture(X, ice, above)
+
+    def in_region(self, X, eta: float = 0.8, reading: str = "mean", confidence: float = 0.95, *,
+                  ice: str = "binary") -> np.ndarray:
+        """Membership of the attainment region: ``"mean"`` p̂ ≥ η; ``"probabilistic"`` P[p̂ > η] ≥ confidence.
+
+        With ``ice="probability"`` each reading is of the mixtures of :meth:`predict_success`
+        and :meth:`prob_above`: the region for a ramp iced with probability q.
+        """
         eta = check_probability(eta, "eta")
         if reading == "mean":
-            return self.predict_success(X) >= eta
+            return self.predict_success(X, ice=ice) >= eta
         if reading == "probabilistic":
             if not 0.0 < confidence < 1.0:
                 raise ValueError(f"confidence must lie strictly between 0 and 1; got {confidence!r}")
-            return self.prob_above(X, eta) >= confidence
+            return self.prob_above(X, eta, ice=ice) >= confidence
         raise ValueError(f"reading must be 'mean' or 'probabilistic'; got {reading!r}")
 
     def score(self, X, y) -> float:
-        """Accuracy of :meth:`predict` (scikit-learn's classifier convention)."""
-        Xa = _check_X(X)
+        """Accuracy of :meth:`predict` on trials, whose ice is 0 or 1 (scikit-learn's classifier convention)."""
+        Xa = _check_X(X, hint="score takes trials, whose ice is observed")
         ya = check_outcomes(y, Xa.shape[0])
         return float(np.mean(self.predict(Xa) == ya))
 

@@ -1,8 +1,9 @@
 """An interactive slicer of the attainment region (ipywidgets).
 
-Pick the two axes to show; sliders set the three hidden axes and η; the figure
-redraws. Where no kernel runs — the HTML book — the same output carries a static
-PNG of the slice at the default values, which the book shows instead of the widget
+Pick the two axes to show; sliders set the three hidden axes and η (ice, an
+indicator, by a "no ice" / "ice" toggle); the figure redraws. Where no kernel
+runs — the HTML book — the same output carries a static PNG of the slice at the
+default values, which the book shows instead of the widget
 (``nb_mime_priority_overrides`` in ``_config.yml``).
 """
 
@@ -16,13 +17,22 @@ import ipywidgets as w
 __all__ = ["RegionSlicer", "DEFAULT_VALUES"]
 
 #: Values of the hidden axes when the slicer opens: the paper's worked case.
-DEFAULT_VALUES = {"ice": 1.0, "angle_deg": 13.5, "kp": 0.5, "ki": 1e-5, "kd": 0.0}
+DEFAULT_VALUES = {"ice": 1, "angle_deg": 13.5, "kp": 0.5, "ki": 1e-5, "kd": 0.0}
+
+
+def _ice_control(value, ice):
+    """A "no ice" / "ice" toggle; under ``ice="probability"`` a slider of P[ice]."""
+    if ice == "probability":
+        return w.FloatSlider(value=value, min=0.0, max=1.0, step=0.05, description="P[ice]",
+                             continuous_update=False)
+    if value not in (0, 1):
+        raise ValueError(f"values['ice'] must be 0 or 1 (ice patch absent or present); got {value!r} — "
+                         "for a probability of ice pass ice='probability'")
+    return w.ToggleButtons(options=[("no ice", 0), ("ice", 1)], value=int(value), description="ice")
 
 
 def _slider(axis, value, space):
     lo, hi = space[axis]
-    if axis == "ice":
-        return w.FloatSlider(value=value, min=0.0, max=1.0, step=0.05, description="ice", continuous_update=False)
     step = (hi - lo) / 200
     fmt = ".4f" if hi <= 0.05 else ".2f"
     return w.FloatSlider(value=value, min=lo, max=hi, step=step, description=axis, readout_format=fmt,
@@ -37,26 +47,39 @@ class RegionSlicer(w.VBox):
     model : PerformanceModel
         A fitted performance model.
     trials : pandas.DataFrame, optional
-        Trials to draw on the slice (matching ice value when ice is hidden).
+        Trials to draw on the slice (those with the hidden ice value, or under
+        ``ice="probability"`` with the likelier one).
     x_axis, y_axis : str
         Axes shown when the slicer opens.
     values : dict, optional
         Opening values of the hidden axes (default :data:`DEFAULT_VALUES`).
     eta : float
         Opening threshold η.
+    resolution : int
+        Grid points per shown axis.
+    ice : {"binary", "probability"}, default "binary"
+        ``"binary"``: ice is a "no ice" / "ice" toggle, and a shown ice axis two
+        bands. ``"probability"``: a "P[ice]" slider over [0, 1], and the slice the
+        mixture (1 − q)·p̂(ice = 0) + q·p̂(ice = 1) -- the success probability
+        when the ramp is iced with probability q (see
+        :func:`attainment_lite.plots.region_map`).
     """
 
     def __init__(self, model, trials=None, x_axis="angle_deg", y_axis="kp", values=None, eta=0.8,
-                 resolution=50):
+                 resolution=50, *, ice="binary"):
+        from .plots import ICE_READINGS
         from .space import AXES, DESIGN_SPACE
 
         if x_axis not in AXES or y_axis not in AXES or x_axis == y_axis:
             raise ValueError(f"x_axis and y_axis must be two different names of {AXES}; got {x_axis!r}, {y_axis!r}")
-        self._model, self._trials, self._resolution = model, trials, resolution
+        if not isinstance(ice, str) or ice not in ICE_READINGS:
+            raise ValueError(f"ice must be 'binary' or 'probability'; got {ice!r}")
+        self._model, self._trials, self._resolution, self._ice = model, trials, resolution, ice
         values = {**DEFAULT_VALUES, **(values or {})}
         self._x = w.Dropdown(options=list(AXES), value=x_axis, description="x axis")
         self._y = w.Dropdown(options=list(AXES), value=y_axis, description="y axis")
-        self._sliders = {a: _slider(a, values[a], DESIGN_SPACE) for a in AXES}
+        self._sliders = {a: _ice_control(values[a], ice) if a == "ice" else _slider(a, values[a], DESIGN_SPACE)
+                         for a in AXES}
         self._eta = w.FloatSlider(value=eta, min=0.5, max=0.95, step=0.05, description="η",
                                   continuous_update=False)
         self._image = w.Image(format="png")
@@ -80,11 +103,12 @@ class RegionSlicer(w.VBox):
         s = self.state()
         fig, ax = plt.subplots(figsize=(5.4, 4.2))
         trials = self._trials
-        if trials is not None and "ice" in s["fixed"]:
-            trials = trials[trials["ice"] == round(s["fixed"]["ice"])]
+        if trials is not None and "ice" in s["fixed"]:  # the trials of the likelier ice state
+            trials = trials[trials["ice"] == int(s["fixed"]["ice"] >= 0.5)]
+        names = {"ice": "P[ice]" if self._ice == "probability" else "ice"}
         plot_region_slice(self._model, s["x_axis"], s["y_axis"], s["fixed"], eta=s["eta"], trials=trials,
-                          resolution=self._resolution, ax=ax, colorbar=True,
-                          title=", ".join(f"{k} = {v:g}" for k, v in s["fixed"].items()))
+                          resolution=self._resolution, ax=ax, colorbar=True, ice=self._ice,
+                          title=", ".join(f"{names.get(k, k)} = {v:g}" for k, v in s["fixed"].items()))
         fig.tight_layout()
         return fig
 

@@ -25,8 +25,8 @@ def test_readout_recovers_ice_and_angle_from_their_latents():
     z, f = _synthetic_latents()
     r = LatentReadout(ice_latent=2, angle_latent=5).fit(z[:300], f.iloc[:300])
     out = r.transform(z[300:])
-    assert list(out.columns) == ["ice", "angle_deg"]
-    assert out["ice"].between(0, 1).all() and out["angle_deg"].between(0, 30).all()
+    assert list(out.columns) == ["ice", "ice_probability", "angle_deg"]
+    assert out["ice_probability"].between(0, 1).all() and out["angle_deg"].between(0, 30).all()
     s = r.score(z[300:], f.iloc[300:])
     assert s["ice_accuracy"] > 0.99 and s["angle_mae_deg"] < 1.0 and s["angle_r2"] > 0.98
     # a noise latent read as the angle scores near zero: the score can fail
@@ -102,3 +102,31 @@ def test_ice_accuracy_and_angle_fit_on_an_informative_latent_and_a_control():
     assert fit["r2"] > 0.95 and fit["mae_deg"] < 1.5
     assert angle_fit(z[:, 2], f["angle_deg"])["mae_deg"] < 1.5
     assert angle_fit(z[:, 0], f["angle_deg"], method="linear")["r2"] < 0.05
+
+
+def test_readout_gives_ice_as_0_or_1_and_its_probability_by_name():
+    z, f = _synthetic_latents()
+    z[300, 2] = 0.0  # on the boundary between the two clusters: P[ice] near one half
+    out = LatentReadout(ice_latent=2, angle_latent=5).fit(z[:300], f.iloc[:300]).transform(z[300:])
+    assert set(out["ice"]) == {0, 1} and out["ice"].dtype.kind == "i"
+    p = out["ice_probability"]
+    assert p.between(0, 1).all() and 0.05 < p.iloc[0] < 0.95
+    np.testing.assert_array_equal(out["ice"], (p >= 0.5).astype(int))
+
+
+def test_learned_features_write_ice_as_0_or_1_and_keep_the_probability_and_the_truth(monkeypatch):
+    import attainment_lite.images
+    import attainment_lite.vae
+    from attainment_lite.features import learned_features
+
+    z, f = _synthetic_latents()
+    readout = LatentReadout(ice_latent=2, angle_latent=5).fit(z[:300], f.iloc[:300])
+    trials = f.iloc[300:320].assign(kp=1.0, ki=0.0, kd=0.0, success=True)
+    monkeypatch.setattr(attainment_lite.images, "images_for_features", lambda feats, seed, n_jobs: (feats, feats))
+    monkeypatch.setattr(attainment_lite.vae, "encode", lambda model, images: z[300:320])
+    seen = learned_features(trials, None, readout, seed=0)
+    assert set(seen["ice"]) <= {0, 1} and seen["ice"].dtype.kind == "i"
+    np.testing.assert_array_equal(seen["ice"], (seen["ice_probability"] >= 0.5).astype(int))
+    pd.testing.assert_series_equal(seen["ice_true"], trials["ice"], check_names=False)
+    pd.testing.assert_series_equal(seen["angle_deg_true"], trials["angle_deg"], check_names=False)
+    assert (seen["ice"] == seen["ice_true"]).all()  # the synthetic ice latent is clean

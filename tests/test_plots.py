@@ -46,6 +46,10 @@ class RecordingModel(LogisticModel):
         self.seen.append(X.copy())
         return super().predict_success(X)
 
+    def prob_above(self, X, eta=0.8):
+        self.seen.append(X.copy())
+        return super().prob_above(X, eta)
+
 
 class GainModel:
     """p̂ that depends on every axis, so a maximum over the hidden axes is not a fixed slice."""
@@ -142,3 +146,84 @@ def test_paper_panels_draw_each_treatment(hidden):
     assert {"fixed": "p̂(x)", "share": "share", "max": "max p̂"}[hidden] in fig.axes[-1].get_ylabel()
     assert plots.HIDDEN_TREATMENTS[hidden].endswith(".")  # a sentence for the caption
     plt.close(fig)
+
+
+# --- the ice axis: two bands, or a stated probability of ice ----------------------------------
+
+def _ice_seen(model):
+    return set(pd.concat(model.seen)["ice"])
+
+
+@pytest.mark.parametrize("hidden", list(plots.HIDDEN_TREATMENTS))
+@pytest.mark.parametrize("ice", ["binary", "probability"])
+def test_the_paper_panels_ask_the_model_only_at_ice_0_or_1(hidden, ice):
+    model = RecordingModel()
+    fig = plots.plot_paper_panels(model, resolution=9, hidden=hidden, n_hidden=4, ice=ice)
+    assert _ice_seen(model) == {0.0, 1.0}
+    plt.close(fig)
+
+
+def test_a_shown_ice_axis_is_two_bands_no_ice_and_ice():
+    model = RecordingModel()
+    for x_axis, y_axis in (("ice", "kp"), ("angle_deg", "ice")):
+        fixed = {"angle_deg": 13.5, "kp": 0.5, "ki": 1e-5, "kd": 0.0}
+        xs, ys, values = plots.region_map(model, x_axis, y_axis, fixed, resolution=11)
+        ice_levels, other = (xs, ys) if x_axis == "ice" else (ys, xs)
+        np.testing.assert_array_equal(ice_levels, [0.0, 1.0])
+        assert len(other) == 11 and values.shape == (len(ys), len(xs))
+        ax = plots.plot_region_slice(model, x_axis, y_axis, fixed, resolution=11)
+        axis = ax.xaxis if x_axis == "ice" else ax.yaxis
+        assert [t.get_text() for t in axis.get_ticklabels()] == ["no ice", "ice"]
+        assert (ax.get_xlim() if x_axis == "ice" else ax.get_ylim()) == (-0.5, 1.5)
+        np.testing.assert_array_equal(np.asarray(ax.collections[0].get_array()).reshape(values.shape), values)
+        plt.close(ax.figure)
+    assert _ice_seen(model) == {0.0, 1.0}
+
+
+def test_a_probability_axis_of_ice_draws_the_mixture_of_the_two_bands():
+    model = RecordingModel()
+    fixed = {"kp": 0.5, "ki": 1e-5, "kd": 0.0}
+    xs, ys, bands = plots.region_map(model, "angle_deg", "ice", fixed, resolution=11)
+    xs, q, mixed = plots.region_map(model, "angle_deg", "ice", fixed, resolution=11, ice="probability")
+    np.testing.assert_array_equal(q, np.linspace(0, 1, 11))
+    np.testing.assert_allclose(mixed, (1 - q[:, None]) * bands[0] + q[:, None] * bands[1], rtol=1e-12)
+    ax = plots.plot_region_slice(model, "angle_deg", "ice", fixed, resolution=11, ice="probability")
+    assert ax.get_ylabel() == "P[ice]" and ax.get_ylim() == (0.0, 1.0)
+    plt.close(ax.figure)
+    for hidden in ("share", "max"):  # ranging over the hidden gains, each setting's p̂ is mixed
+        _, _, b = plots.region_map(model, "angle_deg", "ice", {"kp": 0.5}, hidden=hidden, resolution=5, n_hidden=4)
+        _, _, m = plots.region_map(model, "angle_deg", "ice", {"kp": 0.5}, hidden=hidden, resolution=5, n_hidden=4,
+                                   ice="probability")
+        np.testing.assert_array_equal(m[[0, -1]], b)
+    assert _ice_seen(model) == {0.0, 1.0}
+
+
+def test_fixed_ice_must_be_0_or_1_unless_it_is_a_probability():
+    fixed = {"ice": 0.5, "ki": 0.0, "kd": 0.0}
+    hint = r"fixed\['ice'\] must be 0 or 1 \(ice patch absent or present\); got 0.5 .*ice='probability'"
+    for call in (lambda **kw: plots.slice_grid("angle_deg", "kp", fixed, resolution=5, **kw),
+                 lambda **kw: plots.region_map(LogisticModel(), "angle_deg", "kp", fixed, resolution=5, **kw),
+                 lambda **kw: plots.region_map(LogisticModel(), "angle_deg", "kp", {"ice": 0.5}, hidden="max",
+                                               resolution=5, n_hidden=4, **kw),
+                 lambda **kw: plots.plot_region_slice(LogisticModel(), "angle_deg", "kp", fixed, resolution=5, **kw)):
+        with pytest.raises(ValueError, match=hint):
+            call()
+        call(ice="probability")
+    plt.close("all")
+    model = RecordingModel()
+    _, _, half = plots.region_map(model, "angle_deg", "kp", fixed, resolution=5, ice="probability")
+    _, _, dry = plots.region_map(model, "angle_deg", "kp", {**fixed, "ice": 0}, resolution=5)
+    _, _, icy = plots.region_map(model, "angle_deg", "kp", {**fixed, "ice": 1}, resolution=5)
+    np.testing.assert_allclose(half, (dry + icy) / 2, rtol=1e-12)
+    assert _ice_seen(model) == {0.0, 1.0}
+    with pytest.raises(ValueError, match=r"fixed\['ice'\] must be a finite number in \[0, 1\]; got 1.5"):
+        plots.slice_grid("angle_deg", "kp", {**fixed, "ice": 1.5}, ice="probability")
+
+
+def test_the_ice_option_is_checked_by_name():
+    for call in (lambda: plots.slice_grid("angle_deg", "kp", {"ice": 0, "ki": 0.0, "kd": 0.0}, ice="soft"),
+                 lambda: plots.region_map(LogisticModel(), "angle_deg", "ice", {"kp": 1.0, "ki": 0.0, "kd": 0.0},
+                                          ice=True),
+                 lambda: plots.plot_paper_panels(LogisticModel(), ice="mixture")):
+        with pytest.raises(ValueError, match="ice must be 'binary' or 'probability'; got"):
+            call()

@@ -315,3 +315,98 @@ def test_laplace_on_the_active_trials_equals_the_dense_computation():
     fd = [(regions._Laplace(Z, ys, 0.2).objective(theta + e)[0]
            - regions._Laplace(Z, ys, 0.2).objective(theta - e)[0]) / (2 * h) for e in np.eye(6) * h]
     np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-5)
+
+
+# --- ice is an indicator: 0 or 1, or a stated probability of ice ------------------------------
+
+PREDICTING = ("predict", "predict_proba", "predict_success", "prob_above", "in_region", "score")
+
+
+def _ask(model, method, X, **kw):
+    if method == "score":
+        return model.score(X, np.ones(len(X), bool))
+    return getattr(model, method)(X, **kw)
+
+
+def test_fractional_ice_is_refused_in_fit_naming_the_row(sweep400):
+    d = sweep400.iloc[:50]
+    X = d[list(AXES)].astype(float)
+    X.loc[X.index[3], "ice"] = 0.5
+    with pytest.raises(ValueError, match=rf"'ice' must be 0 or 1 \(ice patch absent or present\); "
+                                         rf"row {X.index[3]} has 0.5 .*threshold"):
+        PerformanceModel().fit(X, d["success"])
+    with pytest.raises(ValueError, match="'ice' must be 0 or 1.*row 3 has 0.5"):
+        PerformanceModel().fit(X.to_numpy(), d["success"])
+    with pytest.raises(TypeError):  # a model is always fitted on 0/1 ice: there is no fit-time option
+        PerformanceModel().fit(X, d["success"], ice="probability")
+
+
+@pytest.mark.parametrize("method", PREDICTING + ("latent",))
+def test_fractional_ice_is_refused_by_every_predicting_method_by_default(bernoulli400, method):
+    X = _grid(5)
+    X[2, 0] = 0.5
+    hint = {"latent": r"predict_success\(X, ice='probability'\)", "score": "observed"}.get(method, "ice='probability'")
+    with pytest.raises(ValueError, match=rf"'ice' must be 0 or 1 \(ice patch absent or present\); "
+                                         rf"row 2 has 0.5 .*{hint}"):
+        _ask(bernoulli400, method, X)
+
+
+def test_ice_out_of_its_limits_is_refused_even_as_a_probability(bernoulli400):
+    X = _grid(5)
+    X[1, 0] = 1.5
+    with pytest.raises(ValueError, match=r"'ice' must lie in \[0, 1\].*row 1 has 1.5"):
+        bernoulli400.predict_success(X, ice="probability")
+
+
+def test_the_ice_option_is_checked_by_name(bernoulli400):
+    for method in PREDICTING[:-1]:
+        with pytest.raises(ValueError, match="ice must be 'binary' or 'probability'; got 'soft'"):
+            getattr(bernoulli400, method)(_grid(3), ice="soft")
+
+
+def _with_ice(X, q):
+    out = X.copy()
+    out[:, 0] = q
+    return out
+
+
+@pytest.mark.parametrize("fixture", ["bernoulli400", "gaussian100"])
+def test_a_probability_of_ice_gives_the_mixture_of_the_two_ice_states(request, fixture):
+    model = request.getfixturevalue(fixture)
+    X = _grid(300)
+    q = np.random.default_rng(1).uniform(0, 1, len(X))
+    q[:3] = [0.0, 1.0, 0.5]
+    Xq, X0, X1 = _with_ice(X, q), _with_ice(X, 0.0), _with_ice(X, 1.0)
+    p0, p1 = model.predict_success(X0), model.predict_success(X1)
+    p = model.predict_success(Xq, ice="probability")
+    np.testing.assert_allclose(p, (1 - q) * p0 + q * p1, rtol=1e-12, atol=1e-15)
+    assert np.all((p >= np.minimum(p0, p1) - 1e-15) & (p <= np.maximum(p0, p1) + 1e-15))
+    assert (p0 != p1).mean() > 0.5  # ice matters on the grid: the mixture is not trivially either end
+    # at q = 0 and q = 1 the mixture is the ice state itself, exactly
+    np.testing.assert_array_equal(model.predict_success(X0, ice="probability"), p0)
+    np.testing.assert_array_equal(model.predict_success(X1, ice="probability"), p1)
+    np.testing.assert_array_equal(model.predict_proba(Xq, ice="probability")[:, 1], p)
+    np.testing.assert_array_equal(model.predict(Xq, ice="probability"), p >= 0.5)
+    np.testing.assert_array_equal(model.in_region(Xq, 0.8, ice="probability"), p >= 0.8)
+    a0, a1 = model.prob_above(X0, 0.8), model.prob_above(X1, 0.8)
+    a = model.prob_above(Xq, 0.8, ice="probability")
+    np.testing.assert_allclose(a, (1 - q) * a0 + q * a1, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(model.prob_above(X1, 0.8, ice="probability"), a1)
+    np.testing.assert_array_equal(model.in_region(Xq, 0.8, "probabilistic", 0.9, ice="probability"), a >= 0.9)
+
+
+def test_binary_ice_predicts_as_before_whatever_the_option(bernoulli400):
+    X = _grid(50)  # ice 0/1: both readings agree
+    np.testing.assert_allclose(bernoulli400.predict_success(X, ice="probability"),
+                               bernoulli400.predict_success(X), rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"learning_rate": "0.05"}, r"learning_rate must be a finite number > 0; got '0.05'"),
+    ({"learning_rate": -1.0}, r"learning_rate must be a finite number > 0; got -1.0"),
+    ({"n_iter": 0}, r"n_iter must be a positive integer \(or None\); got 0"),
+    ({"likelihood": "poisson"}, "likelihood must be 'bernoulli' or 'gaussian'"),
+])
+def test_bad_settings_are_refused_by_name_before_fitting(sweep400, kw, match):
+    with pytest.raises(ValueError, match=match):
+        PerformanceModel(**kw).fit(sweep400[list(AXES)], sweep400["success"])

@@ -30,3 +30,50 @@ def test_slicer_refuses_unknown_or_equal_axes():
         RegionSlicer(LogisticModel(), x_axis="kp", y_axis="kp")
     with pytest.raises(ValueError, match="two different names"):
         RegionSlicer(LogisticModel(), x_axis="speed", y_axis="kp")
+
+
+class _Recording(LogisticModel):
+    """The stand-in model, recording the ice values it is asked about."""
+
+    def __init__(self):
+        self.ice = set()
+
+    def predict_success(self, X):
+        self.ice |= set(X["ice"])
+        return super().predict_success(X)
+
+    def prob_above(self, X, eta=0.8):
+        self.ice |= set(X["ice"])
+        return super().prob_above(X, eta)
+
+
+def test_the_ice_control_is_a_no_ice_or_ice_toggle_by_default():
+    import ipywidgets as w
+
+    model = _Recording()
+    slicer = RegionSlicer(model, resolution=10)
+    toggle = slicer._sliders["ice"]
+    assert isinstance(toggle, w.ToggleButtons) and toggle.description == "ice"
+    assert list(toggle.options) == [("no ice", 0), ("ice", 1)] and toggle.value == 1
+    png = slicer._png
+    toggle.value = 0
+    assert slicer.state()["fixed"]["ice"] == 0 and slicer._png != png
+    assert model.ice == {0.0, 1.0}
+    with pytest.raises(ValueError, match=r"values\['ice'\] must be 0 or 1 .*got 0.8.*ice='probability'"):
+        RegionSlicer(model, values={"ice": 0.8})
+
+
+def test_with_the_probability_option_the_ice_control_is_a_p_ice_slider_and_the_slice_a_mixture():
+    import ipywidgets as w
+
+    model = _Recording()
+    slicer = RegionSlicer(model, resolution=10, values={"ice": 0.3}, ice="probability")
+    slider = slicer._sliders["ice"]
+    assert isinstance(slider, w.FloatSlider) and slider.description == "P[ice]"
+    assert (slider.min, slider.max, slider.value) == (0.0, 1.0, 0.3)
+    assert slicer.state()["fixed"]["ice"] == 0.3
+    assert model.ice == {0.0, 1.0}  # the model is asked at 0 and 1 only; the slice mixes them
+    slicer._y.value = "ice"
+    assert model.ice == {0.0, 1.0}
+    with pytest.raises(ValueError, match="ice must be 'binary' or 'probability'; got 'soft'"):
+        RegionSlicer(model, ice="soft")
