@@ -13,6 +13,7 @@ each owns and what it may import.
   (measured trials and a twin as a stand-in robot).
 - Perception: ``images``, ``vae``, ``features``, ``pretrained``, ``mapping``.
 - The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``.
+- Measured data: ``discrepancy`` (emulators over (x, φ), detection, explanation).
 - Entry points: ``cli`` (the command line) and ``booktools`` (what runs the book:
   chapters, claims, diagrams, the Sphinx extension).
 

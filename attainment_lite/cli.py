@@ -4,6 +4,7 @@
     attainment-lite sweep --design sobol --n 400 --seed 0 --out trials.parquet [--store DIR]
                           [--n-jobs 2 | --scheduler tcp://host:8786]
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
+    attainment-lite diagnose measured.csv [--json report.json]
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
     attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
 
@@ -102,6 +103,25 @@ def _measure(args) -> int:
     return 0
 
 
+def _diagnose(args) -> int:
+    from pathlib import Path
+
+    from .discrepancy import explain, load_emulators
+    from .discrepancy.report import report_json, report_text
+    from .measured import load_measured
+
+    if args.json is not None and Path(args.json).suffix != ".json":
+        raise ValueError(f"--json must end in .json; got {Path(args.json).name!r}")
+    measured = load_measured(args.measured)
+    report = explain(measured, load_emulators(), n_boot=args.n_boot, seed=args.seed)
+    print(report_text(report))
+    if args.json is not None:
+        from .atomic import atomic_write_text
+
+        atomic_write_text(args.json, report_json(report))
+    return 0
+
+
 def _data(args) -> int:
     from .datasets import DATASETS, make_dataset
 
@@ -161,6 +181,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--out", required=True, help="measured file to write (.csv, .parquet)")
     e.add_argument("--n-jobs", type=int, default=2, help="local worker processes")
     e.set_defaults(func=_measure)
+
+    g = sub.add_parser("diagnose", help="what the simulator gets wrong on measured trials, and the named cause")
+    g.add_argument("measured", help="measured trials (.csv, .parquet): ice, angle_deg, kp, ki, kd, success")
+    g.add_argument("--json", default=None, help="also write the report as JSON to this file")
+    g.add_argument("--n-boot", type=int, default=2000, help="bootstrap replicates of the tests")
+    g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
+    g.set_defaults(func=_diagnose)
 
     d = sub.add_parser("data", help="regenerate committed data sets under data/")
     d.add_argument("names", nargs="*", help="data sets (default: all)")

@@ -20,12 +20,13 @@ ENTRY_POINTS = {"cli", "booktools"}
 
 
 def _modules() -> dict[str, list]:
-    """Module name -> source files (booktools, a subpackage, is one module of the map)."""
+    """Module name -> source files (a subpackage, such as booktools, is one module of the map)."""
     out: dict[str, list] = {}
     for path in sorted(PACKAGE.glob("*.py")):
         if path.name != "__init__.py":
             out[path.stem] = [path]
-    out["booktools"] = sorted((PACKAGE / "booktools").glob("*.py"))
+    for init in sorted(PACKAGE.glob("*/__init__.py")):
+        out[init.parent.name] = sorted(init.parent.glob("*.py"))
     return out
 
 
@@ -39,8 +40,8 @@ def _imports(path, *, in_subpackage: bool = False) -> set[str]:
             if node.level:
                 # resolve relative to the package root: "." in the root, ".." in booktools
                 root_level = 2 if in_sub else 1
-                if node.level == root_level - 1:  # from .x inside booktools
-                    found.add("booktools")
+                if node.level == root_level - 1:  # from .x inside a subpackage: itself
+                    found.add(path.parent.name)
                     continue
                 head = (node.module or "").split(".")[0]
                 found.update([head] if head else [a.name for a in node.names])

@@ -1,0 +1,170 @@
+"""Emulators of the simulator over (x, φ): p̂(x | effect, φ) for every catalogue effect.
+
+The committed ``emulators`` data set runs one 512-point Sobol design over X by the
+nominal simulator and by a twin with each effect at each value of its grid over the
+prior (:data:`attainment_lite.datasets.EMULATOR_GRID`), all with the same seeds. A
+performance model (:class:`attainment_lite.regions.PerformanceModel`) is fitted to
+each run; between grid values the probit of p̂ is interpolated linearly in φ. The
+common seeds make neighbouring runs differ by the effect, not by the draw of the
+design, so the interpolation follows the effect.
+
+Nothing here depends on measured data: the fitted emulators are cached on disk,
+keyed by the data file's checksum and the package version, and reused by every
+diagnosis.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import special
+
+from ..effects import EFFECTS, Twin
+from ..space import AXES
+
+__all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "profile_matrices"]
+
+#: Label of the nominal simulator's run in the emulators data set.
+NOMINAL = "nominal"
+_P_FLOOR = 1e-6  # p̂ is kept this far from 0 and 1: the simulator's outcomes are never quite certain
+_CACHE_FORMAT = 1
+_FINE_POINTS = 81  # φ values a profile is evaluated at, beside the emulated ones
+
+
+def _nominal_value(effect: str) -> float:
+    twin = Twin()
+    world, config, _ = twin.resolved(0.0)
+    return float(EFFECTS[effect].nominal(world, config))
+
+
+class EffectEmulators:
+    """p̂(x | effect, φ), fitted once from the emulator runs.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the performance models (their fits are deterministic in it).
+
+    Attributes
+    ----------
+    grids_ : dict effect -> ndarray
+        The φ values with a fitted model, the nominal value included, sorted.
+    models_ : dict (effect, φ) -> PerformanceModel
+        The fitted models; the nominal one is stored once under ``(NOMINAL, nan)``.
+    nominal_values_ : dict effect -> float
+        φ of the nominal simulator.
+    """
+
+    def __init__(self, seed: int = 0):
+        self.seed = seed
+
+    def fit(self, runs: pd.DataFrame) -> "EffectEmulators":
+        """Fit one performance model per run of the emulators table (columns ``effect``, ``effect_value``)."""
+        from ..regions import PerformanceModel
+
+        missing = [c for c in ("effect", "effect_value", "success", *AXES) if c not in runs.columns]
+        if missing:
+            raise ValueError(f"emulator runs lack column(s) {missing}; expected the 'emulators' data set")
+        self.nominal_values_ = {e: _nominal_value(e) for e in EFFECTS}
+        nominal = runs[runs["effect"] == NOMINAL]
+        if nominal.empty:
+            raise ValueError("emulator runs have no nominal run (effect == 'nominal')")
+        fit = lambda t: PerformanceModel(seed=self.seed).fit(t[list(AXES)], t["success"])  # noqa: E731
+        self.models_ = {(NOMINAL, float("nan")): fit(nominal)}
+        self.grids_ = {}
+        for effect in EFFECTS:
+            own = runs[runs["effect"] == effect]
+            values = sorted(float(v) for v in own["effect_value"].unique())
+            if not values:
+                raise ValueError(f"emulator runs have no run of effect {effect!r}")
+            for value in values:
+                self.models_[(effect, value)] = fit(own[own["effect_value"] == value])
+            self.grids_[effect] = np.array(sorted(values + [self.nominal_values_[effect]]))
+        return self
+
+    def _model(self, effect: str, value: float):
+        if value == self.nominal_values_[effect]:
+            return self.models_[(NOMINAL, float("nan"))]
+        return self.models_[(effect, value)]
+
+    def nominal_p(self, X) -> np.ndarray:
+        """p̂ of the nominal simulator at X."""
+        p = self.models_[(NOMINAL, float("nan"))].predict_success(X)
+        return np.clip(p, _P_FLOOR, 1 - _P_FLOOR)
+
+    def prior(self, effect: str) -> tuple[float, float]:
+        """The range φ is fitted over: the prior's support, which the grid spans."""
+        grid = self.grids_[effect]
+        return float(grid[0]), float(grid[-1])
+
+    def p_matrix(self, X, effect: str, phis) -> np.ndarray:
+        """p̂(x_i | effect, φ_j) as an array (len(phis), n): probit interpolated between grid values."""
+        phis = np.asarray(phis, dtype=float)
+        grid = self.grids_[effect]
+        lo, hi = grid[0], grid[-1]
+        if phis.min() < lo or phis.max() > hi:
+            raise ValueError(f"{effect}: φ must lie in the emulator's range [{lo:g}, {hi:g}]; "
+                             f"got [{phis.min():g}, {phis.max():g}]")
+        probit = np.vstack([special.ndtri(np.clip(self._model(effect, g).predict_success(X), _P_FLOOR,
+                                                  1 - _P_FLOOR)) for g in grid])
+        k = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
+        w = ((phis - grid[k]) / (grid[k + 1] - grid[k]))[:, None]
+        return special.ndtr((1 - w) * probit[k] + w * probit[k + 1])
+
+
+def _cache_key(path: Path, seed: int) -> str:
+    from .. import __version__
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    h.update(f"|{__version__}|{seed}|{_CACHE_FORMAT}".encode())
+    return h.hexdigest()[:16]
+
+
+def load_emulators(*, seed: int = 0, cache_dir: str | os.PathLike | None = None) -> EffectEmulators:
+    """The emulators fitted to the committed ``emulators`` data set, from the on-disk cache if present.
+
+    The cache (``data/cache/emulators-<key>.pkl``, git-ignored) is keyed by the data
+    file's SHA-256, the package version and ``seed``; a stale or unreadable entry is
+    refitted, never trusted.
+    """
+    from ..atomic import atomic_write
+    from ..datasets import DATA_DIR, dataset_path, load_dataset
+
+    path = dataset_path("emulators")
+    runs = load_dataset("emulators")  # checks the file against its sidecar
+    cache = Path(cache_dir) if cache_dir is not None else DATA_DIR / "cache"
+    entry = cache / f"emulators-{_cache_key(path, seed)}.pkl"
+    if entry.is_file():
+        try:
+            with open(entry, "rb") as fh:
+                emulators = pickle.load(fh)  # our own cache file, keyed by the data's checksum
+            if isinstance(emulators, EffectEmulators) and hasattr(emulators, "models_"):
+                return emulators
+        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+            pass  # refitted below
+    emulators = EffectEmulators(seed=seed).fit(runs)
+    with atomic_write(entry, "wb") as fh:
+        pickle.dump(emulators, fh)
+    return emulators
+
+
+def profile_matrices(X, emulators, n_points: int = _FINE_POINTS) -> dict:
+    """Per effect, the fine φ grid and p̂(x_i | φ_j) at the points X: ``{effect: {"phi", "p"}}``.
+
+    The grid spans the prior evenly and contains every emulated value, the nominal one
+    included, so the nominal simulator is exactly one of its points.
+    """
+    out = {}
+    for effect, grid in emulators.grids_.items():
+        phi = np.union1d(np.linspace(grid[0], grid[-1], n_points), grid)
+        out[effect] = {"phi": phi, "p": emulators.p_matrix(X, effect, phi),
+                       "nominal": emulators.nominal_values_[effect]}
+    return out

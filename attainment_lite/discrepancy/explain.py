@@ -1,0 +1,164 @@
+"""Name the cause: fit each catalogue effect's φ to the measured outcomes and compare them.
+
+For each effect, the emulators give p̂(x_i | φ) on a fine grid of φ over its prior
+(:func:`~attainment_lite.discrepancy.emulator.profile_matrices`); the measured outcomes give the likelihood profile ℓ(φ).
+With a uniform prior over the prior's range:
+
+- φ̂ is the profile's maximum, and its 90 % interval the equal-tailed credible interval;
+- the effect's evidence is its marginal likelihood, and the *Bayes factor* of two
+  explanations their ratio (the nominal simulator is every effect at its nominal φ);
+- its out-of-sample gain is the k-fold held-out log-likelihood over the nominal model
+  (φ fitted on the other folds).
+
+The verdict (:func:`explain`) names an effect only with a clear margin: strong
+evidence (log Bayes factor ≥ :data:`STRONG_LOG_BF`, i.e. a factor of 20) over the
+nominal simulator *and* over the runner-up, and measured outcomes consistent with
+the extended simulator. Otherwise it says so: ``no_discrepancy`` (detection finds
+none), ``ambiguous`` (the candidates within the margin of the best, with the points
+of X where their predictions differ most: the trials that would separate them), or
+``unexplained`` (a discrepancy that no candidate explains, or that remains after the
+best one is added).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy.special import logsumexp
+
+from ..space import AXES
+from .detect import detect
+from .emulator import profile_matrices
+from .likelihood import log_likelihood, profile_log_likelihoods
+
+__all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain"]
+
+#: Level of the detection test and of the goodness-of-fit test after extension.
+ALPHA = 0.05
+#: log Bayes factor that counts as strong evidence (Kass & Raftery: a factor of 20, 2 ln BF ≥ 6).
+STRONG_LOG_BF = float(np.log(20.0))
+#: Every verdict :func:`explain` returns.
+VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained")
+_CREDIBLE = 0.90
+
+
+def _posterior(phi: np.ndarray, loglik: np.ndarray):
+    """Log evidence (uniform prior on [φ₀, φ_end]) and the posterior CDF, by the trapezoid rule."""
+    widths = np.diff(phi)
+    weights = np.zeros_like(phi)
+    weights[:-1] += widths / 2
+    weights[1:] += widths / 2
+    weights /= weights.sum()
+    log_post = loglik + np.log(weights)
+    log_evidence = float(logsumexp(log_post))
+    cdf = np.cumsum(np.exp(log_post - log_evidence))
+    return log_evidence, cdf
+
+
+def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) -> float:
+    """k-fold held-out log-likelihood gain over the nominal model, φ fitted on the other folds."""
+    folds = np.random.default_rng(seed).permutation(len(y)) % k
+    gain = 0.0
+    for f in range(k):
+        test = folds == f
+        j = int(np.argmax(profile_log_likelihoods(y[~test], P[:, ~test])))
+        gain += float(log_likelihood(y[test], P[j, test]) - log_likelihood(y[test], p0[test]))
+    return gain
+
+
+def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = None, k_folds: int = 5,
+                seed: int = 0) -> pd.DataFrame:
+    """Every catalogue effect fitted to the measured outcomes: a row each, best evidence first.
+
+    Columns: ``effect``, ``phi`` (φ̂), ``phi_low``/``phi_high`` (90 % credible interval),
+    ``nominal_phi``, ``loglik_gain`` (ℓ(φ̂) − ℓ₀, nats), ``log_bf`` (log Bayes factor over
+    the nominal simulator) and ``cv_gain`` (k-fold held-out log-likelihood gain, nats).
+    """
+    X = measured[list(AXES)]
+    y = measured["success"].to_numpy(bool)
+    profiles = profile_matrices(X, emulators) if profiles is None else profiles
+    p0 = emulators.nominal_p(X)
+    l0 = float(log_likelihood(y, p0))
+    rows = []
+    for effect, prof in profiles.items():
+        phi, P = prof["phi"], prof["p"]
+        loglik = profile_log_likelihoods(y, P)
+        log_evidence, cdf = _posterior(phi, loglik)
+        best = int(np.argmax(loglik))
+        rows.append({
+            "effect": effect, "phi": float(phi[best]),
+            "phi_low": float(np.interp((1 - _CREDIBLE) / 2, cdf, phi)),
+            "phi_high": float(np.interp((1 + _CREDIBLE) / 2, cdf, phi)),
+            "nominal_phi": float(prof["nominal"]), "loglik_gain": float(loglik[best] - l0),
+            "log_bf": log_evidence - l0, "cv_gain": _cv_gain(y, P, p0, k_folds, seed),
+        })
+    return pd.DataFrame(rows).sort_values("log_bf", ascending=False, ignore_index=True)
+
+
+def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: int = 0) -> pd.DataFrame:
+    """Points of X where the candidates' fitted predictions differ most: trials that would tell them apart."""
+    from ..designs import sobol_design
+
+    pool = sobol_design(1024, seed=seed)[list(AXES)]
+    preds = np.vstack([emulators.p_matrix(pool, row.effect, [row.phi])[0] for row in candidates.itertuples()])
+    spread = preds.max(axis=0) - preds.min(axis=0)
+    top = np.argsort(spread)[::-1][:n]
+    table = pool.iloc[top].reset_index(drop=True)
+    for row, p in zip(candidates.itertuples(), preds[:, top]):
+        table[f"p_{row.effect}"] = p
+    return table
+
+
+def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0) -> dict:
+    """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
+
+    Returns
+    -------
+    dict
+        ``verdict`` (one of :data:`VERDICTS`), ``effect``, ``phi`` and ``phi_interval``
+        (for ``explained``; None otherwise), ``p_value`` (detection), ``candidates`` (the
+        :func:`fit_effects` table as records), ``ambiguous_between`` and ``separating_points``
+        (for ``ambiguous``), ``fit_after_p`` (goodness of fit of the best candidate),
+        ``reason`` (the verdict in words), ``n_trials`` and ``detection`` (the full result).
+    """
+    X = measured[list(AXES)]
+    y = measured["success"].to_numpy(bool)
+    profiles = profile_matrices(X, emulators)
+    detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles)
+    candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed)
+    best, second = candidates.iloc[0], candidates.iloc[1]
+    report = {"verdict": None, "effect": None, "phi": None, "phi_interval": None,
+              "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
+              "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
+              "n_trials": int(len(y)), "detection": detection}
+    if detection["p_value"] >= ALPHA:
+        report.update(verdict="no_discrepancy", reason=(
+            f"the measured outcomes are consistent with the nominal simulator (p = {detection['p_value']:.3g})"))
+        return report
+    # Goodness of fit after extension: the deviance test under the best candidate at φ̂.
+    p_best = emulators.p_matrix(X, best.effect, [best.phi])[0]
+    rng = np.random.default_rng(seed + 1)
+    boot = -2 * log_likelihood(rng.random((n_boot, len(y))) < p_best, p_best)
+    fit_after_p = float((1 + np.sum(boot >= -2 * log_likelihood(y, p_best))) / (1 + n_boot))
+    report["fit_after_p"] = fit_after_p
+    if best.log_bf < STRONG_LOG_BF:
+        report.update(verdict="unexplained", reason=(
+            f"the simulator is wrong (p = {detection['p_value']:.3g}), but no catalogued effect explains it: "
+            f"the best, {best.effect}, has a Bayes factor of only {np.exp(best.log_bf):.3g} over nominal"))
+    elif best.log_bf - second.log_bf < STRONG_LOG_BF:
+        close = candidates[candidates["log_bf"] > best.log_bf - STRONG_LOG_BF]
+        report.update(verdict="ambiguous", ambiguous_between=close["effect"].tolist(),
+                      separating_points=_separating_points(emulators, close, seed=seed).to_dict("records"),
+                      reason=(f"{' and '.join(close['effect'])} explain the measured trials about equally "
+                              f"(Bayes factor of the best over the next {np.exp(best.log_bf - second.log_bf):.3g})"))
+    elif fit_after_p < ALPHA:
+        report.update(verdict="unexplained", reason=(
+            f"{best.effect} = {best.phi:.3g} fits best, but the measured outcomes still disagree with the "
+            f"simulator extended by it (p = {fit_after_p:.3g}): a cause outside the catalogue, or more than one"))
+    else:
+        report.update(verdict="explained", effect=best.effect, phi=float(best.phi),
+                      phi_interval=[float(best.phi_low), float(best.phi_high)], reason=(
+                          f"{best.effect} = {best.phi:.3g} (90 % interval {best.phi_low:.3g}–{best.phi_high:.3g}; "
+                          f"nominal {best.nominal_phi:.3g}); Bayes factor {np.exp(best.log_bf):.3g} over nominal "
+                          f"and {np.exp(best.log_bf - second.log_bf):.3g} over {second.effect}"))
+    return report

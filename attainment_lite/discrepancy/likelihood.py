@@ -1,0 +1,18 @@
+"""Bernoulli log-likelihoods of measured outcomes, for one model or a whole profile over φ."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["log_likelihood", "profile_log_likelihoods"]
+
+
+def log_likelihood(y: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Σ over the last axis of the Bernoulli log-likelihood of outcomes y under probabilities p."""
+    return np.sum(np.where(y, np.log(p), np.log1p(-p)), axis=-1)
+
+
+def profile_log_likelihoods(y: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """ℓ(φ_j) for every row of outcomes y (…, n) and every row of P (J, n): shape (…, J), by one product."""
+    log_p, log_q = np.log(P), np.log1p(-P)
+    return np.asarray(y, dtype=float) @ (log_p - log_q).T + log_q.sum(axis=1)

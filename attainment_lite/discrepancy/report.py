@@ -1,0 +1,59 @@
+"""A diagnosis in words, and as the JSON that other tools read.
+
+The JSON keys are a contract: ``verdict``, ``effect``, ``phi``, ``phi_interval``,
+``p_value``, ``candidates`` (each ``effect``, ``phi``, ``loglik_gain``, with the
+interval, Bayes factor and held-out gain beside them), ``gain`` and ``n_trials``.
+``gain`` is null until the extended model's gain has been measured.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+__all__ = ["report_text", "report_json"]
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def report_json(report: dict) -> str:
+    """The report as JSON text (the detection's cells table as records)."""
+    detection = report.get("detection") or {}
+    out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
+                                      "ambiguous_between", "separating_points", "fit_after_p", "reason",
+                                      "n_trials")}
+    out["gain"] = report.get("gain")
+    out["detection"] = {k: v for k, v in detection.items() if k != "cells"}
+    if "cells" in detection:
+        out["detection"]["cells"] = detection["cells"].to_dict("records")
+    return json.dumps(_plain(out), indent=2) + "\n"
+
+
+def report_text(report: dict) -> str:
+    """The verdict, where the simulator is wrong, and the candidates, in plain words."""
+    lines = [f"verdict: {report['verdict']} — {report['reason']}",
+             f"{report['n_trials']} measured trials; detection p = {report['p_value']:.3g}"]
+    cells = report["detection"]["cells"]
+    wrong = cells[cells["p_value"] < 0.05].sort_values("p_value")
+    for row in wrong.head(5).itertuples():
+        lines.append(f"  where: {'ice' if row.ice else 'no ice'}, angle {row.angle_deg}°, Kp {row.kp}: "
+                     f"measured {row.measured_rate:.2f} ({row.measured_low:.2f}–{row.measured_high:.2f}) "
+                     f"vs simulated {row.simulated_rate:.2f} over {row.n} trials")
+    lines.append("candidates (best evidence first):")
+    for c in report["candidates"]:
+        lines.append(f"  {c['effect']:<16} φ̂ = {c['phi']:.3g} ({c['phi_low']:.3g}–{c['phi_high']:.3g}; nominal "
+                     f"{c['nominal_phi']:.3g}); log-likelihood gain {c['loglik_gain']:.1f} nats, "
+                     f"log Bayes factor {c['log_bf']:.1f}, held-out gain {c['cv_gain']:.1f} nats")
+    return "\n".join(lines)
