@@ -8,17 +8,11 @@ each run; between grid values the probit of p̂ is interpolated linearly in φ. 
 common seeds make neighbouring runs differ by the effect, not by the draw of the
 design, so the interpolation follows the effect.
 
-Nothing here depends on measured data: the fitted emulators are cached on disk,
-keyed by the data file's checksum and the package version, and reused by every
-diagnosis.
+Nothing here depends on measured data: the emulators are fitted once per process
+(:func:`load_emulators`) and reused by every diagnosis.
 """
 
 from __future__ import annotations
-
-import hashlib
-import os
-import pickle
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -32,7 +26,6 @@ __all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "profile_matrices"]
 #: Label of the nominal simulator's run in the emulators data set.
 NOMINAL = "nominal"
 _P_FLOOR = 1e-6  # p̂ is kept this far from 0 and 1: the simulator's outcomes are never quite certain
-_CACHE_FORMAT = 1
 _FINE_POINTS = 81  # φ values a profile is evaluated at, beside the emulated ones
 
 
@@ -117,43 +110,25 @@ class EffectEmulators:
         return special.ndtr((1 - w) * probit[k] + w * probit[k + 1])
 
 
-def _cache_key(path: Path, seed: int) -> str:
-    from .. import __version__
-
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    h.update(f"|{__version__}|{seed}|{_CACHE_FORMAT}".encode())
-    return h.hexdigest()[:16]
+_FITTED: dict[tuple[str, int], EffectEmulators] = {}
 
 
-def load_emulators(*, seed: int = 0, cache_dir: str | os.PathLike | None = None) -> EffectEmulators:
-    """The emulators fitted to the committed ``emulators`` data set, from the on-disk cache if present.
+def load_emulators(*, seed: int = 0) -> EffectEmulators:
+    """The emulators fitted to the committed ``emulators`` data set, fitted once per process.
 
-    The cache (``data/cache/emulators-<key>.pkl``, git-ignored) is keyed by the data
-    file's SHA-256, the package version and ``seed``; a stale or unreadable entry is
-    refitted, never trusted.
+    The data file is checked against its sidecar on every call; the fit (27 Laplace
+    models of 512 trials, seconds) is kept in memory for the process, keyed by the
+    file's SHA-256 and ``seed``. There is deliberately no on-disk cache of fitted
+    models: it would be a pickle to trust, and refitting is cheap.
     """
-    from ..atomic import atomic_write
-    from ..datasets import DATA_DIR, dataset_path, load_dataset
+    from ..datasets import dataset_path, load_dataset
+    from ..provenance import read_sidecar
 
-    path = dataset_path("emulators")
     runs = load_dataset("emulators")  # checks the file against its sidecar
-    cache = Path(cache_dir) if cache_dir is not None else DATA_DIR / "cache"
-    entry = cache / f"emulators-{_cache_key(path, seed)}.pkl"
-    if entry.is_file():
-        try:
-            with open(entry, "rb") as fh:
-                emulators = pickle.load(fh)  # our own cache file, keyed by the data's checksum
-            if isinstance(emulators, EffectEmulators) and hasattr(emulators, "models_"):
-                return emulators
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
-            pass  # refitted below
-    emulators = EffectEmulators(seed=seed).fit(runs)
-    with atomic_write(entry, "wb") as fh:
-        pickle.dump(emulators, fh)
-    return emulators
+    key = (read_sidecar(dataset_path("emulators"))["sha256"], int(seed))
+    if key not in _FITTED:
+        _FITTED[key] = EffectEmulators(seed=seed).fit(runs)
+    return _FITTED[key]
 
 
 def profile_matrices(X, emulators, n_points: int = _FINE_POINTS) -> dict:
