@@ -14,6 +14,10 @@ name           what it holds
                the worked cases on ice at 13.5° with 30 seeds each
 ``effects``    one 256-point Sobol design run by the nominal simulator and by
                a twin with each catalogue effect switched on, same seeds
+``emulators``  one 512-point Sobol design run by the nominal simulator and by
+               a twin with each effect at each value of its grid over the
+               prior (:data:`EMULATOR_GRID`), same seeds: what the
+               measured-data diagnosis fits φ through
 =============  ===========================================================
 """
 
@@ -28,7 +32,7 @@ import pandas as pd
 from . import designs, sweep
 from .provenance import verify_provenance, write_provenance
 
-__all__ = ["DATA_DIR", "DATASETS", "EFFECT_TEST_VALUES", "PAPER_CASES", "make_dataset", "load_dataset",
+__all__ = ["DATA_DIR", "DATASETS", "EFFECT_TEST_VALUES", "EMULATOR_GRID", "PAPER_CASES", "make_dataset", "load_dataset",
            "dataset_path"]
 
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
@@ -40,6 +44,16 @@ EFFECT_TEST_VALUES = {
     "payload": 40.0,
     "control_latency": 0.10,
     "angle_bias": 4.0,
+}
+
+#: φ values of each effect in the ``emulators`` data set: its prior's ends and points between,
+#: closer together near the nominal value (in the grid, not run twice), where small effects live.
+EMULATOR_GRID = {
+    "ice_friction": (0.05, 0.08, 0.11, 0.20, 0.28, 0.40),
+    "torque_limit": (20.0, 35.0, 50.0, 65.0, 90.0),
+    "payload": (8.0, 16.0, 26.0, 40.0),
+    "control_latency": (0.025, 0.05, 0.08, 0.11, 0.15),
+    "angle_bias": (-4.0, -2.5, -1.25, 1.25, 2.5, 4.0),
 }
 
 #: The paper's worked cases on ice at 13.5°: (label, kp, ki, kd).
@@ -83,23 +97,42 @@ def _slices(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
     return sweep.run_sweep(design, n_jobs=n_jobs, progress=progress)
 
 
-def _effects(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
-    from .effects import Twin
+def _paired_runs(design: pd.DataFrame, runs, n_jobs: int, progress: bool) -> pd.DataFrame:
+    """One design run by the nominal simulator and by twins, same seeds: a row per (point, run).
 
-    design = designs.sobol_design(spec.arguments["n"], seed=spec.seed)
+    ``runs`` are (label, effect, value, runner); the design's id pairs the runs
+    (``point_id``) and ``trial_id`` = ``<point id>-<label>`` stays unique.
+    """
     tables = []
-    runs = [("nominal", float("nan"), None)] + [
-        (name, value, Twin({name: value})) for name, value in spec.arguments["values"].items()
-    ]
-    for name, value, runner in runs:
+    for label, name, value, runner in runs:
         trials = sweep.run_sweep(design, runner=runner, n_jobs=n_jobs, progress=progress)
-        # One row per (point, effect): the design's id pairs the runs, trial_id stays unique.
         trials.insert(1, "point_id", trials["trial_id"])
-        trials["trial_id"] = trials["trial_id"] + "-" + name
+        trials["trial_id"] = trials["trial_id"] + "-" + label
         trials.insert(2, "effect", name)
         trials.insert(3, "effect_value", value)
         tables.append(trials)
     return pd.concat(tables, ignore_index=True)
+
+
+def _effects(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
+    from .effects import Twin
+
+    design = designs.sobol_design(spec.arguments["n"], seed=spec.seed)
+    runs = [("nominal", "nominal", float("nan"), None)] + [
+        (name, name, value, Twin({name: value})) for name, value in spec.arguments["values"].items()
+    ]
+    return _paired_runs(design, runs, n_jobs, progress)
+
+
+def _emulators(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
+    from .effects import Twin
+
+    design = designs.sobol_design(spec.arguments["n"], seed=spec.seed)
+    runs = [("nominal", "nominal", float("nan"), None)] + [
+        (f"{name}={value:g}", name, float(value), Twin({name: value}))
+        for name, values in spec.arguments["grid"].items() for value in values
+    ]
+    return _paired_runs(design, runs, n_jobs, progress)
 
 
 DATASETS: dict[str, DatasetSpec] = {
@@ -112,6 +145,9 @@ DATASETS: dict[str, DatasetSpec] = {
         DatasetSpec("effects", "one Sobol design, nominal and each effect switched on, same seeds", 99,
                     {"n": 256, "values": EFFECT_TEST_VALUES}, _effects,
                     trial_ids="keep"),  # ids "<trial hash>-<effect>": one trial under each effect
+        DatasetSpec("emulators", "one Sobol design, nominal and each effect over its grid, same seeds", 512,
+                    {"n": 512, "grid": {k: list(v) for k, v in EMULATOR_GRID.items()}}, _emulators,
+                    trial_ids="keep"),  # ids "<trial hash>-<effect>=<value>"
     )
 }
 

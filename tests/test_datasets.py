@@ -28,11 +28,12 @@ def test_sweeps_have_the_promised_sizes():
 @pytest.mark.parametrize("name", list(DATASETS))
 def test_a_few_committed_rows_regenerate_exactly(name):
     trials = load_dataset(name)
-    rows = trials.sample(3, random_state=0) if name != "effects" else \
-        trials.groupby("effect", sort=False).sample(1, random_state=0)
+    paired = "effect" in trials.columns  # one design run by the nominal simulator and by twins
+    rows = trials.groupby("effect", sort=False).sample(1, random_state=0) if paired else \
+        trials.sample(3, random_state=0)
     for row in rows.itertuples():
         runner = run_trial
-        if name == "effects" and row.effect != "nominal":
+        if paired and row.effect != "nominal":
             runner = Twin({row.effect: row.effect_value})
         got = runner(row.ice, row.angle_deg, row.kp, row.ki, row.kd, row.seed).to_dict()
         for column in OUTCOMES:

@@ -48,7 +48,7 @@ class EffectEmulators:
     grids_ : dict effect -> ndarray
         The φ values with a fitted model, the nominal value included, sorted.
     models_ : dict (effect, φ) -> PerformanceModel
-        The fitted models; the nominal one is stored once under ``(NOMINAL, nan)``.
+        The fitted models; the nominal one is stored once under ``(NOMINAL, None)``.
     nominal_values_ : dict effect -> float
         φ of the nominal simulator.
     """
@@ -68,7 +68,7 @@ class EffectEmulators:
         if nominal.empty:
             raise ValueError("emulator runs have no nominal run (effect == 'nominal')")
         fit = lambda t: PerformanceModel(seed=self.seed).fit(t[list(AXES)], t["success"])  # noqa: E731
-        self.models_ = {(NOMINAL, float("nan")): fit(nominal)}
+        self.models_ = {(NOMINAL, None): fit(nominal)}
         self.grids_ = {}
         for effect in EFFECTS:
             own = runs[runs["effect"] == effect]
@@ -82,12 +82,12 @@ class EffectEmulators:
 
     def _model(self, effect: str, value: float):
         if value == self.nominal_values_[effect]:
-            return self.models_[(NOMINAL, float("nan"))]
+            return self.models_[(NOMINAL, None)]
         return self.models_[(effect, value)]
 
     def nominal_p(self, X) -> np.ndarray:
         """p̂ of the nominal simulator at X."""
-        p = self.models_[(NOMINAL, float("nan"))].predict_success(X)
+        p = self.models_[(NOMINAL, None)].predict_success(X)
         return np.clip(p, _P_FLOOR, 1 - _P_FLOOR)
 
     def prior(self, effect: str) -> tuple[float, float]:
