@@ -67,10 +67,10 @@ def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) ->
 
 
 def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = None, k_folds: int = 5,
-                seed: int = 0) -> pd.DataFrame:
+                seed: int = 0, credible: float = _CREDIBLE) -> pd.DataFrame:
     """Every catalogue effect fitted to the measured outcomes: a row each, best evidence first.
 
-    Columns: ``effect``, ``phi`` (φ̂), ``phi_low``/``phi_high`` (90 % credible interval),
+    Columns: ``effect``, ``phi`` (φ̂), ``phi_low``/``phi_high`` (the ``credible`` interval, 90 %),
     ``nominal_phi``, ``loglik_gain`` (ℓ(φ̂) − ℓ₀, nats), ``log_bf`` (log Bayes factor over
     the nominal simulator) and ``cv_gain`` (k-fold held-out log-likelihood gain, nats).
     """
@@ -87,8 +87,8 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
         best = int(np.argmax(loglik))
         rows.append({
             "effect": effect, "phi": float(phi[best]),
-            "phi_low": float(np.interp((1 - _CREDIBLE) / 2, cdf, phi)),
-            "phi_high": float(np.interp((1 + _CREDIBLE) / 2, cdf, phi)),
+            "phi_low": float(np.interp((1 - credible) / 2, cdf, phi)),
+            "phi_high": float(np.interp((1 + credible) / 2, cdf, phi)),
             "nominal_phi": float(prof["nominal"]), "loglik_gain": float(loglik[best] - l0),
             "log_bf": log_evidence - l0, "cv_gain": _cv_gain(y, P, p0, k_folds, seed),
         })
@@ -109,14 +109,15 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
     return table
 
 
-def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0) -> dict:
+def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
+            credible: float = _CREDIBLE) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
 
     Returns
     -------
     dict
         ``verdict`` (one of :data:`VERDICTS`), ``effect``, ``phi`` and ``phi_interval``
-        (for ``explained``; None otherwise), ``p_value`` (detection), ``candidates`` (the
+        (the ``credible`` interval, 90 % by default; for ``explained``, None otherwise), ``p_value`` (detection), ``candidates`` (the
         :func:`fit_effects` table as records), ``ambiguous_between`` and ``separating_points``
         (for ``ambiguous``), ``fit_after_p`` (goodness of fit of the best candidate),
         ``reason`` (the verdict in words), ``n_trials`` and ``detection`` (the full result).
@@ -125,7 +126,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     y = measured["success"].to_numpy(bool)
     profiles = profile_matrices(X, emulators)
     detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles)
-    candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed)
+    candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed, credible=credible)
     best, second = candidates.iloc[0], candidates.iloc[1]
     report = {"verdict": None, "effect": None, "phi": None, "phi_interval": None,
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
@@ -158,7 +159,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     else:
         report.update(verdict="explained", effect=best.effect, phi=float(best.phi),
                       phi_interval=[float(best.phi_low), float(best.phi_high)], reason=(
-                          f"{best.effect} = {best.phi:.3g} (90 % interval {best.phi_low:.3g}–{best.phi_high:.3g}; "
+                          f"{best.effect} = {best.phi:.3g} ({credible:.0%} interval {best.phi_low:.3g}–{best.phi_high:.3g}; "
                           f"nominal {best.nominal_phi:.3g}); Bayes factor {np.exp(best.log_bf):.3g} over nominal "
                           f"and {np.exp(best.log_bf - second.log_bf):.3g} over {second.effect}"))
     return report

@@ -1,0 +1,55 @@
+"""Measured-data diagnosis: naming accuracy, wrong names, φ coverage and false alarms on fresh hidden cases.
+
+Cases are drawn from seeds that the tests do not use (the bench's own SeedSequence);
+each simulates n = 150 measured trials from a twin. ``ATTAINMENT_BENCH_QUICK=1`` runs
+6 + 6 cases for development; the closing figures come from the full 30 + 30.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import Counter
+
+import numpy as np
+
+from attainment_lite.discrepancy import explain, load_emulators
+from attainment_lite.discrepancy.cases import draw_case, simulate_case
+
+BENCH_SEED = 20261215  # not a seed the tests draw from
+QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
+
+
+def run() -> dict:
+    n_hidden = n_nominal = 6 if QUICK else 30
+    t0 = time.perf_counter()
+    emulators = load_emulators()
+    emulator_s = time.perf_counter() - t0
+    rng = np.random.default_rng(BENCH_SEED)
+    cases = [draw_case(rng) for _ in range(n_hidden)] + [draw_case(rng, nominal=True) for _ in range(n_nominal)]
+    rows, diagnose_s = [], []
+    for case in cases:
+        measured = simulate_case(case)
+        t = time.perf_counter()
+        report = explain(measured, emulators, n_boot=2000, seed=0)
+        diagnose_s.append(time.perf_counter() - t)
+        named = report["effect"] if report["verdict"] == "explained" else report["verdict"]
+        covered = (report["verdict"] == "explained" and report["effect"] == case.effect
+                   and report["phi_interval"][0] <= case.phi <= report["phi_interval"][1])
+        rows.append({"truth": case.effect or "nominal", "phi": case.phi, "named": named, "covered": covered})
+    hidden = [r for r in rows if r["truth"] != "nominal"]
+    nominal = [r for r in rows if r["truth"] == "nominal"]
+    correct = [r for r in hidden if r["named"] == r["truth"]]
+    wrong = [r for r in hidden if r["named"] not in (r["truth"], "ambiguous", "unexplained", "no_discrepancy")]
+    confusion = Counter(f"{r['truth']} -> {r['named']}" for r in rows)
+    return {
+        "n_hidden": len(hidden), "n_nominal": len(nominal), "n_measured": 150,
+        "name_accuracy": len(correct) / len(hidden),
+        "wrong_name_rate": len(wrong) / len(hidden),
+        "phi_coverage": (sum(r["covered"] for r in correct) / len(correct)) if correct else float("nan"),
+        "false_alarm_rate": sum(r["named"] != "no_discrepancy" for r in nominal) / len(nominal),
+        "gain_positive_rate": None, "median_log_loss_gain": None,  # extend/gain not built yet
+        "diagnose_s": float(np.median(diagnose_s)), "diagnose_s_max": float(np.max(diagnose_s)),
+        "emulator_fit_s": emulator_s, "quick": QUICK,
+        "confusion": dict(sorted(confusion.items())),
+    }
