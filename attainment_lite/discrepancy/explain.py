@@ -18,6 +18,14 @@ none), ``ambiguous`` (the candidates within the margin of the best, with the poi
 of X where their predictions differ most: the trials that would separate them), or
 ``unexplained`` (a discrepancy that no candidate explains, or that remains after the
 best one is added).
+
+What a name means: the catalogued effect that reproduces the measured outcomes. A
+cause outside the catalogue with the same signature is named as that effect -- on this
+simulator a less grippy ramp reads as an angle bias and a heavier wheel rotor as a
+lower torque limit (the slipping side's gain limit depends on their ratio), both with
+overwhelming Bayes factors (``tests/test_discrepancy.py`` pins the second as a known
+limitation). Telling such causes apart needs other evidence than success, e.g. the
+failure reason or the camera's angle reading.
 """
 
 from __future__ import annotations
@@ -161,5 +169,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                       phi_interval=[float(best.phi_low), float(best.phi_high)], reason=(
                           f"{best.effect} = {best.phi:.3g} ({credible:.0%} interval {best.phi_low:.3g}–{best.phi_high:.3g}; "
                           f"nominal {best.nominal_phi:.3g}); Bayes factor {np.exp(best.log_bf):.3g} over nominal "
-                          f"and {np.exp(best.log_bf - second.log_bf):.3g} over {second.effect}"))
+                          f"and {np.exp(best.log_bf - second.log_bf):.3g} over {second.effect}. The name is the "
+                          "catalogued effect that reproduces the measurements: a cause outside the catalogue with "
+                          "the same signature cannot be excluded"))
     return report
