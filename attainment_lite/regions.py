@@ -20,10 +20,19 @@ p(success | f) = Φ(f).
   are below 1e-12, add nothing above rounding to the posterior, its marginal
   likelihood or its gradient: every cubic step of the fit, and every prediction,
   works on the others only.
-* LAPLACE_MAX_N < n ≤ :data:`EXACT_MAX_N`: a variational GP, full batch, with 512
-  inducing points started on a seeded subset of the trials and learned (400
-  steps). On the near-deterministic simulator outcomes the Laplace mode is
-  over-cautious (held-out log-loss 0.085 against 0.056 on the 2048-trial sweep).
+* LAPLACE_MAX_N < n ≤ :data:`EXACT_MAX_N`: a variational GP on the full batch, warm
+  started. The kernel's hyper-parameters start where the Laplace fit of a seeded
+  subset of LAPLACE_MAX_N trials puts them; 256 inducing points start on a seeded
+  subset of the trials; then q(u) moves by natural gradients (step 0.5, the
+  full-batch ELBO being exact) and the hyper-parameters and inducing locations by
+  Adam, until the ELBO stops falling (at most 200 steps; typically 20--50). Memory
+  is linear in n (the n × 256 cross-covariance, no n × n matrix). A 2048-trial fit
+  takes a few seconds, most of them the warm start's Laplace fit. The Laplace
+  posterior alone is over-cautious on the near-deterministic simulator outcomes: at
+  the same hyper-parameters its mode is shrunk towards the prior mean, and on the
+  2048-trial sweep its held-out log-loss is 0.085 where the variational posterior's
+  is 0.043 (0.047 from the Laplace fit of 1000 of the trials). The Laplace marginal
+  likelihood's hyper-parameters are good ones: they are what is kept.
 * otherwise (or forced by ``n_inducing < n`` or ``batch_size``): a sparse variational GP (gpytorch ``ApproximateGP`` +
   ``VariationalStrategy`` with learned inducing locations, a
   ``NaturalVariationalDistribution`` moved by ``gpytorch.optim.NGD`` and the
@@ -93,10 +102,14 @@ __all__ = [
     "PerformanceModel",
 ]
 
-#: Largest n fitted by the Laplace approximation with every trial in the model.
+#: Largest n fitted by the Laplace approximation with every trial in the model; above
+#: it, the variational paths start their kernel at the Laplace fit of this many trials.
 LAPLACE_MAX_N = 1000
-#: Largest n fitted full-batch; above it the minibatch sparse path.
-EXACT_MAX_N = 3000
+#: Largest n fitted by the full-batch variational GP (warm started from Laplace, stopped
+#: early on the ELBO); above it the minibatch sparse path. Near here the two take about
+#: the same time (the full batch's steps grow with n, the minibatch path's do not), so
+#: fit time has no step at the switch; memory is linear in n on both.
+EXACT_MAX_N = 10_000
 #: Largest n the exact Gaussian-likelihood GP accepts (its cost is cubic in n).
 GAUSSIAN_MAX_N = 5000
 
@@ -107,6 +120,12 @@ _ICE = AXES.index("ice")
 _ICE_READINGS = ("binary", "probability")
 _MIN_TRIALS = 10
 _ACTIVE_TOL = 1e-12  # |∇log p| and √W below this: the trial does not move the Laplace posterior
+# The full-batch variational path: inducing points, step cap, and its early stop (the
+# loss falling by less than _ELBO_TOL, relative, over _ELBO_WINDOW steps).
+_VARIATIONAL_M = 256
+_VARIATIONAL_MAX_ITER = 200
+_ELBO_WINDOW = 10
+_ELBO_TOL = 1e-3
 
 # Bounds of the Laplace path's hyper-parameters, on the [0, 1]-scaled inputs: a
 # length-scale of 50 spans the design range fifty times over (the feature is
@@ -403,8 +422,12 @@ def _progress_bar(enabled: bool, total: int, desc: str):
     return tqdm(total=total, desc=desc, unit="it")
 
 
-def _optimise(step, n_iter: int, progress: bool, desc: str) -> list[float]:
-    """Call ``step()`` (one optimiser step, returning the loss) ``n_iter`` times; return the losses."""
+def _optimise(step, n_iter: int, progress: bool, desc: str, tol: float | None = None) -> list[float]:
+    """Call ``step()`` (one optimiser step, returning the loss) up to ``n_iter`` times; return the losses.
+
+    With ``tol``, stop once the loss has fallen by less than ``tol`` × |loss| over the
+    last :data:`_ELBO_WINDOW` steps (or risen): the optimum, as far as it is worth going.
+    """
     bar = _progress_bar(progress, n_iter, desc)
     losses = []
     try:
@@ -412,6 +435,9 @@ def _optimise(step, n_iter: int, progress: bool, desc: str) -> list[float]:
             losses.append(float(step().detach()))
             if bar is not None:
                 bar.update(1)
+            if (tol is not None and len(losses) > 2 * _ELBO_WINDOW
+                    and losses[-1 - _ELBO_WINDOW] - losses[-1] < tol * abs(losses[-1])):
+                break
     finally:
         if bar is not None:
             bar.close()
@@ -433,23 +459,25 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         regression on 0/1 outcomes, predictions clipped to [0, 1].
     n_inducing : int or None
         Bernoulli only. None: every trial is in the model (Laplace) when
-        n ≤ :data:`LAPLACE_MAX_N`, 512 learned inducing points up to
-        :data:`EXACT_MAX_N`, 256 above. An integer smaller than n forces the
-        sparse minibatch path with that many.
+        n ≤ :data:`LAPLACE_MAX_N`, 256 learned inducing points above. An integer
+        smaller than n forces the sparse minibatch path with that many.
     batch_size : int or None
         Bernoulli sparse path's minibatch (default ``min(n, 1024)``); giving it
         forces the sparse path.
     n_iter : int or None
-        Iterations: L-BFGS-B iterations of the Laplace path (default 100), optimiser
-        steps of the full-batch variational path (400), the sparse path (500) and
-        the Gaussian path (100).
+        Iterations: L-BFGS-B iterations of the Laplace path (default 100), the most
+        optimiser steps of the full-batch variational path (200; it stops earlier once
+        the ELBO stops falling), steps of the sparse path (500) and of the Gaussian
+        path (100).
     learning_rate : float or None
-        Adam's step on the hyper-parameters (and inducing locations): default 0.05
-        full batch, 0.03 on the sparse path, 0.1 on the Gaussian path; the sparse path's natural-
-        gradient step on q(u) is fixed at 0.1. Unused by the Laplace path.
+        Adam's step on the hyper-parameters (and inducing locations): default 0.02
+        full batch (the kernel starts at a Laplace fit), 0.03 on the sparse path, 0.1
+        on the Gaussian path; the natural-gradient step on q(u) is fixed, 0.5 full
+        batch and 0.1 on minibatches. Unused by the Laplace path.
     seed : int, default 0
-        Seeds the inducing-point draw and the minibatch order (a local generator:
-        the global random state is left untouched); a fit is deterministic in it.
+        Seeds the warm-start subset, the inducing-point draw and the minibatch order
+        (a local generator: the global random state is left untouched); a fit is
+        deterministic in it.
     progress : bool, default False
         Show a tqdm bar over iterations.
 
@@ -461,7 +489,8 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
     method_ : str, ``"laplace"``, ``"variational"`` (full batch), ``"sparse_variational"`` or ``"exact_gaussian"``
     lengthscales_ : dict feature → length-scale in the feature's own units
     outputscale_ : float, the kernel's signal variance s²
-    n_iter_ : int, iterations run
+    n_iter_ : int, iterations run (of the final optimisation: the full-batch variational
+        path's warm-start Laplace fit is not counted)
     fit_time_s_ : float, wall-clock seconds of ``fit``
     """
 
@@ -520,11 +549,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 self._fit_sparse(Z, ya, m=min(self.n_inducing or 256, n), batch=min(self.batch_size or 1024, n),
                                  n_iter=self.n_iter or 500, lr=self.learning_rate or 0.03)
             elif n > LAPLACE_MAX_N and self.n_inducing is None:
-                # Laplace is over-cautious on near-separable outcomes (it shrinks the mode);
-                # the variational posterior, full batch, fits them better at this size.
-                self._fit_sparse(Z, ya, m=min(512, n), batch=n, n_iter=self.n_iter or 400,
-                                 lr=self.learning_rate or 0.05)
-                self.method_ = "variational"
+                self._fit_variational(Z, ya)
             else:
                 self._fit_laplace(Z, ya)
         self.classes_ = np.array([False, True])
@@ -534,7 +559,8 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         self.fit_time_s_ = time.perf_counter() - t0
         return self
 
-    def _fit_laplace(self, Z: np.ndarray, y: np.ndarray) -> None:
+    def _laplace_theta(self, Z: np.ndarray, y: np.ndarray, max_iter: int):
+        """Laplace hyper-parameters θ = (log s², log ℓ_1..5) by L-BFGS-B; the optimiser's result, the state, the mean."""
         ys = np.where(y, 1.0, -1.0)
         # Prior mean: the probit of the observed success rate, so that far from the data
         # p̂ returns to the base rate rather than to one half.
@@ -542,7 +568,6 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         lap = _Laplace(Z, ys, mean)
         theta0 = np.array([math.log(4.0)] + [math.log(0.5)] * len(AXES))
         bounds = [_LOG_OS_BOUNDS] + [_LOG_LS_BOUNDS] * len(AXES)
-        max_iter = self.n_iter or 100
         bar = _progress_bar(self.progress, max_iter, "laplace L-BFGS")
         callback = (lambda _x: bar.update(1)) if bar is not None else None
         # Small matrices factor faster on one BLAS thread than on two (thread hand-off
@@ -558,12 +583,16 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 res = optimize.minimize(lap.objective, theta0, jac=True, method="L-BFGS-B", bounds=bounds,
                                         callback=callback,
                                         options={"maxiter": max_iter, "ftol": 1e-7, "gtol": 1e-4})
+                if not np.array_equal(lap._last["theta"], res.x):
+                    lap.objective(res.x)
         finally:
             if bar is not None:
                 bar.close()
+        return res, lap, mean
+
+    def _fit_laplace(self, Z: np.ndarray, y: np.ndarray) -> None:
+        res, lap, mean = self._laplace_theta(Z, y, self.n_iter or 100)
         theta = res.x
-        if not np.array_equal(lap._last["theta"], theta):
-            lap.objective(theta)
         last = lap._last
         self._ls_scaled = np.exp(theta[1:])
         self.outputscale_ = float(math.exp(theta[0]))
@@ -576,7 +605,40 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         self.n_active_ = int(act.size)
         self._state = {"Z": Z[act], "alpha": last["a"][act], "A": last["R"], "mean": mean}
 
-    def _fit_sparse(self, Z: np.ndarray, y: np.ndarray, *, m: int, batch: int, n_iter: int, lr: float) -> None:
+    def _fit_variational(self, Z: np.ndarray, y: np.ndarray) -> None:
+        """Full-batch variational GP, its kernel started at the Laplace fit of a seeded subset.
+
+        The Laplace marginal likelihood picks good hyper-parameters, but its posterior is
+        over-cautious on near-separable outcomes (the mode shrinks towards the prior
+        mean); the variational posterior is not. So the Laplace fit of
+        :data:`LAPLACE_MAX_N` trials (at most a few seconds) gives the kernel, and the
+        full-batch ELBO, exact and so safe for large natural-gradient steps, then
+        refines q(u), the kernel and the inducing locations until it stops falling.
+        """
+        n = len(y)
+        rng = np.random.default_rng(self.seed)
+        sub = np.sort(rng.choice(n, size=min(n, LAPLACE_MAX_N), replace=False))
+        # One class only in the subset cannot happen in practice (n > 1000 trials, both
+        # classes); guard it anyway by starting from the defaults.
+        if y[sub].all() or not y[sub].any():
+            init = None
+        else:
+            res, _, _ = self._laplace_theta(Z[sub], y[sub], 100)
+            init = (np.exp(res.x[1:]), float(math.exp(res.x[0])))
+        self._fit_sparse(Z, y, m=min(_VARIATIONAL_M, n), batch=n, n_iter=self.n_iter or _VARIATIONAL_MAX_ITER,
+                         lr=self.learning_rate or 0.02, ngd_lr=0.5, init=init, tol=_ELBO_TOL)
+        self.method_ = "variational"
+
+    def _fit_sparse(self, Z: np.ndarray, y: np.ndarray, *, m: int, batch: int, n_iter: int, lr: float,
+                    ngd_lr: float = 0.1, init: tuple[np.ndarray, float] | None = None,
+                    tol: float | None = None) -> None:
+        """Sparse variational GP by NGD on q(u) (step ``ngd_lr``) and Adam (step ``lr``) on the rest.
+
+        ``init``: the kernel's starting (length-scales on the scaled inputs, signal
+        variance); by default 0.5 each and 4. ``tol``: stop early once the loss has
+        fallen by less than this (relative) over :data:`_ELBO_WINDOW` steps; for a full
+        batch only, where the loss is exact.
+        """
         import gpytorch
         import torch
 
@@ -592,12 +654,14 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
             # are space-filling, so a subset covers X) and then move with the ELBO.
             start = x_t[np.sort(rng.choice(n, size=m, replace=False))].clone()
             model = SparseBernoulliGP(start).double()
-            model.covar_module.base_kernel.lengthscale = torch.full((1, len(AXES)), 0.5, dtype=torch.float64)
-            model.covar_module.outputscale = torch.tensor(4.0, dtype=torch.float64)
+            ls0, os0 = init if init is not None else (np.full(len(AXES), 0.5), 4.0)
+            model.covar_module.base_kernel.lengthscale = torch.as_tensor(
+                np.asarray(ls0, dtype=float).reshape(1, len(AXES)), dtype=torch.float64)
+            model.covar_module.outputscale = torch.tensor(float(os0), dtype=torch.float64)
             model.mean_module.constant.data.fill_(float(special.ndtri(np.clip(y.mean(), 0.02, 0.98))))
             lik = gpytorch.likelihoods.BernoulliLikelihood().double()
             elbo = gpytorch.mlls.VariationalELBO(lik, model, num_data=n)
-            ngd = gpytorch.optim.NGD(model.variational_parameters(), num_data=n, lr=0.1)
+            ngd = gpytorch.optim.NGD(model.variational_parameters(), num_data=n, lr=ngd_lr)
             adam = torch.optim.Adam(model.hyperparameters(), lr=lr)
             model.train()
             lik.train()
@@ -619,11 +683,11 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 adam.step()
                 return loss
 
-            losses = _optimise(step, n_iter, self.progress, "sparse GP")
+            losses = _optimise(step, n_iter, self.progress, "sparse GP" if batch < n else "variational GP", tol=tol)
             model.eval()
             lik.eval()
         self._read_kernel(model)
-        self.n_iter_ = n_iter
+        self.n_iter_ = len(losses)
         self.loss_curve_ = np.array(losses)
         self.inducing_points_ = model.variational_strategy.inducing_points.detach().numpy() * _SPAN + _LOW
         self.method_ = "sparse_variational"

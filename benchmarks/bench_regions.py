@@ -13,7 +13,15 @@ Rows (``n``, ``method``, ``data``, ``fit_s``, ``predict_s``, ``log_loss``, ``bri
   same kernel less the noise term: the like-for-like classifier, for context
   (``speedup_vs_sklearn_gpc``).
 * n = 2048: ``sweep2000``; held-out metrics on ``sweep400`` (disjoint Sobol designs).
-* n = 10^4 and 10^5: **synthetic** outcomes, not simulated: y ~ Bernoulli(σ(2 g(x)))
+  The Bernoulli row's ``fit_s`` is the median of :data:`REPEATS_2048` fits; it is
+  repeated in the ``summary`` row as ``fit_s_2048`` and ``log_loss_2048``.
+* ``scaling`` rows: fit time and held-out log-loss of the default Bernoulli model
+  against n, across its inference paths (``inference`` is the fitted ``method_``):
+  n = 1000, 1500, 2048 on seeded subsets of ``sweep2000`` (held out on ``sweep400``),
+  n = 3000, 5000, 20 000 on synthetic outcomes (below; held out on 20 000 synthetic
+  points): 20 000 is past ``regions.EXACT_MAX_N``, on the minibatch path.
+* n = 10^4 (the full-batch variational path's largest size, ``regions.EXACT_MAX_N``)
+  and 10^5 (the minibatch sparse path): **synthetic** outcomes, not simulated: y ~ Bernoulli(σ(2 g(x)))
   with g a smooth function shaped like the simulator's (success needs Kp above a
   threshold that rises with the angle, falls with the angle and with ice; Ki, Kd
   inert), inputs uniform over the design ranges, seeded. Held-out metrics on 20 000
@@ -22,6 +30,12 @@ Rows (``n``, ``method``, ``data``, ``fit_s``, ``predict_s``, ``log_loss``, ``bri
   memory during ``fit`` (linear in n when no n × n matrix is formed: one at
   n = 10^5 would need 80 GB).
 * ``predict_1e6``: p̂ of the 400-trial Bernoulli model at 10^6 points.
+* ``summary``: the headline figures under their own keys: ``fit_s_2048`` and
+  ``log_loss_2048`` (the n = 2048 Bernoulli row) with ``method_2048``, and
+  ``fit_s_400`` and ``log_loss_400``.
+
+Every row of a fitted :class:`PerformanceModel` names the inference it used
+(``inference``, its ``method_``).
 """
 
 from __future__ import annotations
@@ -40,6 +54,10 @@ from attainment_lite.space import AXES
 #: n = 400 timings are the median of this many runs: single runs on a shared
 #: two-core machine vary by ±30 %.
 REPEATS = 5
+#: The n = 2048 Bernoulli fit time is the median of this many fits.
+REPEATS_2048 = 3
+#: Sizes of the ``scaling`` rows: subsets of sweep2000 up to its 2048 trials, synthetic above.
+SCALING_SIZES = (1000, 1500, 2048, 3000, 5000, 20_000)
 
 
 def synthetic_trials(n: int, seed: int) -> tuple[pd.DataFrame, np.ndarray, np.ndarray]:
@@ -81,7 +99,7 @@ def _median_time(fn, repeats: int):
 def _row(n, method, data, model, fit_s, X_test, y_test, grid, repeats: int = 1) -> dict:
     """A fitted model's row: its fit time, the (median) time of its slice prediction, held-out scores."""
     predict_s, _ = _median_time(lambda: model.predict_success(grid), repeats)
-    return {"n": n, "method": method, "data": data, "fit_s": round(fit_s, 3),
+    return {"n": n, "method": method, "data": data, "inference": model.method_, "fit_s": round(fit_s, 3),
             "predict_s": round(predict_s, 3), **_metrics(y_test, model.predict_success(X_test))}
 
 
@@ -169,13 +187,29 @@ def run() -> list[dict]:
 
     # n = 2048; held out on sweep400 (another Sobol design, other seeds).
     X, y, Xt, yt = s2000[F], s2000["success"], s400[F], s400["success"]
-    ours = _fitted_row(2048, "bernoulli", "sweep2000", lambda: PerformanceModel().fit(X, y), Xt, yt, grid)[0]
+    ours = _fitted_row(2048, "bernoulli", "sweep2000", lambda: PerformanceModel().fit(X, y), Xt, yt, grid,
+                       REPEATS_2048)[0]
     ours["const_log_loss"] = round(metrics.log_loss(yt, np.full(len(yt), y.mean())), 4)
     rows += [ours, _fitted_row(2048, "gaussian", "sweep2000", lambda: PerformanceModel("gaussian").fit(X, y),
                                Xt, yt, grid)[0]]
+    summary = {"method": "summary", "fit_s_2048": ours["fit_s"], "log_loss_2048": ours["log_loss"],
+               "method_2048": ours["inference"], "fit_s_400": rows[0]["fit_s"], "log_loss_400": rows[0]["log_loss"]}
 
-    # Large n: synthetic outcomes (see the module docstring), sparse variational path,
-    # each in a fresh process for its memory figure.
+    # Scaling: fit time and held-out log-loss of the default model across its paths.
+    Xs, ys, _ = synthetic_trials(20_000, seed=1)
+    for n in SCALING_SIZES:
+        if n <= len(s2000):
+            sub = s2000.sample(n, random_state=0) if n < len(s2000) else s2000
+            data, fit_X, fit_y, test_X, test_y = "sweep2000", sub[F], sub["success"], Xt, yt
+        else:
+            data, (fit_X, fit_y, _), test_X, test_y = "synthetic", synthetic_trials(n, seed=n), Xs, ys
+        model = PerformanceModel().fit(fit_X, fit_y)
+        rows.append({"n": n, "method": "scaling", "data": data, "inference": model.method_,
+                     "fit_s": round(model.fit_time_s_, 3), "n_iter": model.n_iter_,
+                     "log_loss": round(metrics.log_loss(test_y, model.predict_success(test_X)), 4)})
+
+    # Large n: synthetic outcomes (see the module docstring), the full-batch variational
+    # path at 10^4 and the minibatch path at 10^5, each in a fresh process for its memory figure.
     import multiprocessing as mp
 
     with mp.get_context("spawn").Pool(1, maxtasksperchild=1) as pool:
@@ -187,4 +221,5 @@ def run() -> list[dict]:
     t0 = time.perf_counter()
     b400.predict_success(big)
     rows.append({"method": "predict_1e6", "predict_s": round(time.perf_counter() - t0, 3)})
+    rows.append(summary)
     return rows

@@ -243,14 +243,60 @@ def test_sparse_path_uses_minibatches_and_predicts_held_out(sweep2000, sweep400)
     assert model.score(sweep400[list(AXES)], sweep400["success"]) >= 0.85
 
 
-def test_between_laplace_and_sparse_sizes_the_full_batch_variational_path_is_taken(sweep2000, sweep400):
-    d = sweep2000.iloc[:1200]  # LAPLACE_MAX_N < 1200 <= EXACT_MAX_N
-    model = PerformanceModel(n_iter=60, seed=0).fit(d[list(AXES)], d["success"])
-    assert regions.LAPLACE_MAX_N < len(d) <= regions.EXACT_MAX_N
+@pytest.fixture(scope="module")
+def between1200(sweep2000):
+    """A default fit of 1200 trials (LAPLACE_MAX_N < 1200 <= EXACT_MAX_N), and the Laplace fit of its warm-start subset."""
+    d = sweep2000.iloc[:1200]
+    X, y = d[list(AXES)], d["success"]
+    sub = np.sort(np.random.default_rng(0).choice(len(d), size=regions.LAPLACE_MAX_N, replace=False))
+    return PerformanceModel(seed=0).fit(X, y), PerformanceModel(seed=0).fit(X.iloc[sub], y.iloc[sub]), X, y
+
+
+def test_between_laplace_and_sparse_sizes_the_full_batch_variational_path_is_taken(between1200, sweep400):
+    model, _, X, _ = between1200
+    assert regions.LAPLACE_MAX_N < len(X) <= regions.EXACT_MAX_N
     assert model.method_ == "variational"
-    assert model.inducing_points_.shape == (512, 5) and len(model.loss_curve_) == 60
-    # a short run (60 of the default 400 steps) still predicts the other design well
-    assert model.score(sweep400[list(AXES)], sweep400["success"]) >= 0.85
+    assert model.inducing_points_.shape == (256, 5)
+    # It stops on the ELBO's plateau, well before its cap: the loss fell by less than
+    # the tolerance over the last window.
+    assert len(model.loss_curve_) == model.n_iter_ < regions._VARIATIONAL_MAX_ITER
+    last = model.loss_curve_[-1 - regions._ELBO_WINDOW:]
+    assert last[0] - last[-1] < regions._ELBO_TOL * abs(last[-1])
+    assert model.score(sweep400[list(AXES)], sweep400["success"]) >= 0.9
+
+
+def test_the_variational_posterior_beats_the_laplace_one_held_out(between1200, sweep400):
+    # The premise of the path: on the near-deterministic outcomes the Laplace posterior
+    # is over-cautious; the variational refinement of the kernel it found does better.
+    # Measured on sweep400: 0.088 nats a trial for the Laplace fit of the 1000-trial
+    # warm-start subset, 0.060 for the variational fit of all 1200.
+    model, lap, _, _ = between1200
+    Xt, yt = sweep400[list(AXES)], sweep400["success"]
+    assert lap.method_ == "laplace"
+    assert metrics.log_loss(yt, model.predict_success(Xt)) <= metrics.log_loss(yt, lap.predict_success(Xt)) - 0.01
+
+
+def test_the_full_batch_variational_path_starts_from_the_laplace_fit_of_a_seeded_subset(between1200):
+    _, lap, X, y = between1200
+    # One step at a negligible learning rate: the kernel is where the warm start put it.
+    model = PerformanceModel(n_iter=1, learning_rate=1e-9, seed=0).fit(X, y)
+    assert model.method_ == "variational" and model.n_iter_ == 1
+    np.testing.assert_allclose(model._ls_scaled, lap._ls_scaled, rtol=1e-6)
+    assert model.outputscale_ == pytest.approx(lap.outputscale_, rel=1e-6)
+
+
+def test_the_full_batch_variational_path_is_deterministic_and_pickles(sweep2000, monkeypatch):
+    import pickle
+
+    monkeypatch.setattr(regions, "LAPLACE_MAX_N", 100)  # the path at a test's size
+    d = sweep2000.iloc[:300]
+    X, y = d[list(AXES)], d["success"]
+    m1 = PerformanceModel(seed=3, n_iter=30).fit(X, y)
+    m2 = PerformanceModel(seed=3, n_iter=30).fit(X, y)
+    assert m1.method_ == "variational" and m1.inducing_points_.shape == (256, 5)
+    np.testing.assert_array_equal(m1.predict_success(_grid()), m2.predict_success(_grid()))
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(m1)).predict_proba(_grid(20)),
+                                  m1.predict_proba(_grid(20)))
 
 
 def test_shuffled_labels_do_not_beat_constant(sweep400, sweep2000):
