@@ -32,6 +32,7 @@ __all__ = [
     "lhs_design",
     "points_design",
     "check_design",
+    "check_in_space",
 ]
 
 #: Columns of a design table, in order.
@@ -331,17 +332,24 @@ def points_design(
         points[list(AXES)].assign(trial_id=[f"p{i}" for i in range(len(points))], seed=0),
         require_outcome=False,
     )[list(AXES)].reset_index(drop=True)
+    check_in_space(pts.set_axis(points.index), space)
+    return _finish_design(pts, np.random.SeedSequence(seed), n_repeats)
+
+def check_in_space(table: pd.DataFrame, space: Mapping[str, Sequence[float]] = DESIGN_SPACE, *,
+                   why: str = "") -> None:
+    """Refuse a row of ``table`` whose point lies outside ``space``, naming the axis, the row and the value.
+
+    ``why`` follows the range in the message (what the space is to the caller).
+    """
     for axis in AXES:
         lo, hi = space[axis]
-        col = pts[axis].to_numpy()
+        col = table[axis].to_numpy(dtype=float)
         bad = (col < lo) | (col > hi)
         if bad.any():
             pos = int(np.argmax(bad))
-            raise ValueError(
-                f"{axis} must lie in [{lo:g}, {hi:g}] (the design space); "
-                f"row {points.index[pos]} has {col[pos]!r}"
-            )
-    return _finish_design(pts, np.random.SeedSequence(seed), n_repeats)
+            raise ValueError(f"{axis} must lie in the design space [{lo:g}, {hi:g}]{why}; "
+                             f"row {table.index[pos]!r} has {float(col[pos])!r}")
+
 
 def check_design(design) -> pd.DataFrame:
     """Check a design table (ids match inputs and seeds, no outcomes yet) and return it typed."""

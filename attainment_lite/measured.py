@@ -21,11 +21,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from .data import read_table, validate_trials
-from .space import AXES, DESIGN_SPACE
+from .designs import check_in_space
+from .space import AXES
 from .validation import check_positive_int
 
 __all__ = ["MEASURED_COLUMNS", "MIN_MEASURED_TRIALS", "validate_measured", "load_measured", "parse_effects",
@@ -35,19 +35,6 @@ __all__ = ["MEASURED_COLUMNS", "MIN_MEASURED_TRIALS", "validate_measured", "load
 MEASURED_COLUMNS: tuple[str, ...] = AXES + ("success",)
 #: Fewest trials a diagnosis accepts by default: below it a test has no power worth the name.
 MIN_MEASURED_TRIALS = 20
-
-
-def _in_design_space(table: pd.DataFrame, source: str) -> None:
-    for axis in AXES:
-        lo, hi = DESIGN_SPACE[axis]
-        col = table[axis].to_numpy(dtype=float)
-        bad = (col < lo) | (col > hi)
-        if bad.any():
-            pos = int(np.argmax(bad))
-            raise ValueError(
-                f"{source}: {axis} must lie in the design space [{lo:g}, {hi:g}] that the simulator was "
-                f"explored on; row {table.index[pos]!r} has {float(col[pos])!r}"
-            )
 
 
 def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS,
@@ -86,7 +73,10 @@ def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS
         raise ValueError(f"{source}: {exc}") from None
     if len(table) < min_trials:
         raise ValueError(f"{source} has {len(table)} trials; at least {min_trials} are needed")
-    _in_design_space(table, source)
+    try:
+        check_in_space(table, why=" that the simulator was explored on")
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
     successes = int(table["success"].sum())
     if successes in (0, len(table)):
         only = "successes" if successes else "failures"
