@@ -4,7 +4,7 @@
     attainment-lite sweep --design sobol --n 400 --seed 0 --out trials.parquet [--store DIR]
                           [--n-jobs 2 | --scheduler tcp://host:8786]
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
-    attainment-lite diagnose measured.csv [--json report.json]
+    attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--design-n 256]
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
     attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
 
@@ -112,8 +112,18 @@ def _diagnose(args) -> int:
 
     if args.json is not None and Path(args.json).suffix != ".json":
         raise ValueError(f"--json must end in .json; got {Path(args.json).name!r}")
+    if not 10 <= args.design_n <= 512:
+        raise ValueError(f"--design-n must lie in [10, 512] (points of the emulators' design); got {args.design_n}")
     measured = load_measured(args.measured)
-    report = explain(measured, load_emulators(), n_boot=args.n_boot, seed=args.seed)
+    emulators = load_emulators()
+    report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed)
+    if args.gain and report["verdict"] == "explained":
+        from .discrepancy import gain
+
+        print(f"measuring the gain: re-simulating {args.design_n} trials with {report['effect']} ...",
+              file=sys.stderr)
+        report["gain"] = gain(measured, emulators, report["effect"], n_design=args.design_n, seed=args.seed,
+                              n_boot=args.n_boot, n_jobs=args.n_jobs, progress=True)
     print(report_text(report))
     if args.json is not None:
         from .atomic import atomic_write_text
@@ -186,7 +196,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("measured", help="measured trials (.csv, .parquet): ice, angle_deg, kp, ki, kd, success")
     g.add_argument("--json", default=None, help="also write the report as JSON to this file")
     g.add_argument("--n-boot", type=int, default=2000, help="bootstrap replicates of the tests")
-    g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
+    g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap, the split and the fits")
+    g.add_argument("--no-gain", dest="gain", action="store_false",
+                   help="skip the extended model's held-out gain (it re-simulates --design-n trials)")
+    g.add_argument("--design-n", type=int, default=256, help="trials re-simulated by the extended simulator")
+    g.add_argument("--n-jobs", type=int, default=2, help="local worker processes of the re-simulation")
     g.set_defaults(func=_diagnose)
 
     d = sub.add_parser("data", help="regenerate committed data sets under data/")

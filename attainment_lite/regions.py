@@ -100,6 +100,7 @@ __all__ = [
     "EXACT_MAX_N",
     "GAUSSIAN_MAX_N",
     "PerformanceModel",
+    "LatentMean",
 ]
 
 #: Largest n fitted by the Laplace approximation with every trial in the model; above
@@ -480,6 +481,13 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         deterministic in it.
     progress : bool, default False
         Show a tqdm bar over iterations.
+    prior_mean : callable or None, default None
+        The GP's prior mean as a function of x: called with an (n, 5) array in the
+        axes' units (columns :data:`AXES`), it returns the latent (probit) mean at each
+        row, e.g. :class:`LatentMean` of another model. The GP then models the
+        *correction* to that function (Kennedy & O'Hagan's discrepancy term), and far
+        from the trials p̂ returns to it. None: a constant, the probit of the observed
+        success rate. Bernoulli Laplace path only (n ≤ :data:`LAPLACE_MAX_N`).
 
     Attributes
     ----------
@@ -496,7 +504,8 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
 
     def __init__(self, likelihood: str = "bernoulli", *, n_inducing: int | None = None,
                  batch_size: int | None = None, n_iter: int | None = None,
-                 learning_rate: float | None = None, seed: int = 0, progress: bool = False):
+                 learning_rate: float | None = None, seed: int = 0, progress: bool = False,
+                 prior_mean=None):
         self.likelihood = likelihood
         self.n_inducing = n_inducing
         self.batch_size = batch_size
@@ -504,6 +513,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         self.learning_rate = learning_rate
         self.seed = seed
         self.progress = progress
+        self.prior_mean = prior_mean
 
     # -- fitting -----------------------------------------------------------
 
@@ -535,6 +545,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
             raise ValueError(f"y holds one class only ({n} {only}); a performance model needs both "
                              "successes and failures")
         Z = _scale(Xa)
+        offset = self._prior_mean_at(Xa, n) if self.prior_mean is not None else None
         if self.likelihood == "gaussian":
             if self.n_inducing is not None or self.batch_size is not None:
                 raise ValueError("n_inducing and batch_size apply to likelihood='bernoulli' only; "
@@ -545,7 +556,12 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
             self._fit_gaussian(Z, ya)
         else:
             forced = self.batch_size is not None or (self.n_inducing is not None and self.n_inducing < n)
-            if forced or n > EXACT_MAX_N:
+            if offset is not None:
+                if forced or n > LAPLACE_MAX_N:
+                    raise ValueError(f"prior_mean is supported on the Laplace path only (at most {LAPLACE_MAX_N} "
+                                     f"trials, no n_inducing/batch_size); got {n} trials")
+                self._fit_laplace(Z, ya, offset)
+            elif forced or n > EXACT_MAX_N:
                 self._fit_sparse(Z, ya, m=min(self.n_inducing or 256, n), batch=min(self.batch_size or 1024, n),
                                  n_iter=self.n_iter or 500, lr=self.learning_rate or 0.03)
             elif n > LAPLACE_MAX_N and self.n_inducing is None:
@@ -559,12 +575,25 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         self.fit_time_s_ = time.perf_counter() - t0
         return self
 
-    def _laplace_theta(self, Z: np.ndarray, y: np.ndarray, max_iter: int):
+    def _prior_mean_at(self, Xa: np.ndarray, n: int) -> np.ndarray:
+        """The ``prior_mean`` function at the rows of Xa, checked: n finite numbers."""
+        if self.likelihood != "bernoulli":
+            raise ValueError("prior_mean applies to likelihood='bernoulli' only")
+        if not callable(self.prior_mean):
+            raise ValueError(f"prior_mean must be a callable of an (n, 5) array, or None; got "
+                             f"{type(self.prior_mean).__name__}")
+        m = np.asarray(self.prior_mean(Xa), dtype=float)
+        if m.shape != (n,) or not np.all(np.isfinite(m)):
+            raise ValueError(f"prior_mean must return {n} finite latent values (one per row); got shape "
+                             f"{m.shape}" + ("" if m.shape != (n,) else " with non-finite values"))
+        return m
+
+    def _laplace_theta(self, Z: np.ndarray, y: np.ndarray, max_iter: int, offset: np.ndarray | None = None):
         """Laplace hyper-parameters θ = (log s², log ℓ_1..5) by L-BFGS-B; the optimiser's result, the state, the mean."""
         ys = np.where(y, 1.0, -1.0)
         # Prior mean: the probit of the observed success rate, so that far from the data
-        # p̂ returns to the base rate rather than to one half.
-        mean = float(special.ndtri(np.clip(y.mean(), 0.02, 0.98)))
+        # p̂ returns to the base rate rather than to one half (or the given function).
+        mean = offset if offset is not None else float(special.ndtri(np.clip(y.mean(), 0.02, 0.98)))
         lap = _Laplace(Z, ys, mean)
         theta0 = np.array([math.log(4.0)] + [math.log(0.5)] * len(AXES))
         bounds = [_LOG_OS_BOUNDS] + [_LOG_LS_BOUNDS] * len(AXES)
@@ -590,8 +619,10 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 bar.close()
         return res, lap, mean
 
-    def _fit_laplace(self, Z: np.ndarray, y: np.ndarray) -> None:
-        res, lap, mean = self._laplace_theta(Z, y, self.n_iter or 100)
+    def _fit_laplace(self, Z: np.ndarray, y: np.ndarray, offset: np.ndarray | None = None) -> None:
+        res, lap, mean = self._laplace_theta(Z, y, self.n_iter or 100, offset)
+        if offset is not None:
+            mean = None  # the prior mean is the function, evaluated at each prediction
         theta = res.x
         last = lap._last
         self._ls_scaled = np.exp(theta[1:])
@@ -752,11 +783,12 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
     def _latent(self, Xa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Z = _scale(Xa)
         if self.method_ == "laplace":
-            return self._latent_laplace(Z)
+            return self._latent_laplace(Z, Xa)
         return self._latent_gpytorch(Z)
 
-    def _latent_laplace(self, Z: np.ndarray):
+    def _latent_laplace(self, Z: np.ndarray, Xa: np.ndarray):
         st = self._state
+        base = st["mean"] if st["mean"] is not None else self._prior_mean_at(Xa, len(Xa))
         Ztr, alpha, A = st["Z"], st["alpha"], st["A"]
         # Blocks of ~2 MB of kernel values stay in cache and reuse their memory: twice as
         # fast as one large block (which page-faults its fresh allocation every call).
@@ -765,7 +797,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         var = np.empty(len(Z))
         for lo in range(0, len(Z), rows):
             Ks = _rbf(Z[lo:lo + rows], Ztr, self._ls_scaled, self.outputscale_)
-            mu[lo:lo + rows] = st["mean"] + Ks @ alpha
+            mu[lo:lo + rows] = (base if np.ndim(base) == 0 else base[lo:lo + rows]) + Ks @ alpha
             var[lo:lo + rows] = self.outputscale_ - np.einsum("ij,ij->i", Ks @ A, Ks)
         return mu, np.maximum(var, 1e-12)
 
@@ -880,3 +912,19 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         tags.classifier_tags.multi_class = False
         tags.input_tags.positive_only = True
         return tags
+
+
+class LatentMean:
+    """A fitted model's latent mean as a function of x: a ``prior_mean`` for a correction GP.
+
+    ``PerformanceModel(prior_mean=LatentMean(nominal))`` fitted to measured trials is
+    the nominal model plus a GP on its probit-scale residual (Kennedy & O'Hagan): where
+    measured trials are, they correct it; elsewhere the nominal model stands.
+    """
+
+    def __init__(self, model: PerformanceModel):
+        check_is_fitted(model, msg="LatentMean needs a fitted PerformanceModel")
+        self.model = model
+
+    def __call__(self, X) -> np.ndarray:
+        return self.model.latent(X)[0]

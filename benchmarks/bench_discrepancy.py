@@ -1,7 +1,11 @@
-"""Measured-data diagnosis: naming accuracy, wrong names, φ coverage and false alarms on fresh hidden cases.
+"""Measured-data diagnosis: naming accuracy, wrong names, φ coverage, false alarms and the gain, on fresh hidden cases.
 
 Cases are drawn from seeds that the tests do not use (the bench's own SeedSequence);
-each simulates n = 150 measured trials from a twin. ``ATTAINMENT_BENCH_QUICK=1`` runs
+each simulates n = 150 measured trials from a twin. For every named case the gain is
+measured as ``attainment-lite diagnose`` measures it (:func:`attainment_lite.discrepancy.gain`:
+φ̂ on 100 trials, the other 50 held out), with :data:`GAIN_DESIGN_N` re-simulated trials
+(the CLI's default is 256; 128 halves the bench's time, and the nominal model it is
+compared with is fitted to the same 128 points). ``ATTAINMENT_BENCH_QUICK=1`` runs
 6 + 6 cases for development; the closing figures come from the full 30 + 30.
 """
 
@@ -13,11 +17,12 @@ from collections import Counter
 
 import numpy as np
 
-from attainment_lite.discrepancy import explain, load_emulators
+from attainment_lite.discrepancy import explain, gain, load_emulators
 from attainment_lite.discrepancy.cases import draw_case, simulate_case
 
 BENCH_SEED = 20261215  # not a seed the tests draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
+GAIN_DESIGN_N = 128
 
 
 def run() -> dict:
@@ -36,7 +41,14 @@ def run() -> dict:
         named = report["effect"] if report["verdict"] == "explained" else report["verdict"]
         covered = (report["verdict"] == "explained" and report["effect"] == case.effect
                    and report["phi_interval"][0] <= case.phi <= report["phi_interval"][1])
-        rows.append({"truth": case.effect or "nominal", "phi": case.phi, "named": named, "covered": covered})
+        row = {"truth": case.effect or "nominal", "phi": case.phi, "named": named, "covered": covered}
+        if report["verdict"] == "explained":
+            g = gain(measured, emulators, report["effect"], n_design=GAIN_DESIGN_N, seed=0, progress=False)
+            scores = g["table"].set_index("model")["log_loss"]
+            row.update(gain=g["log_loss_gain"], gain_low=g["log_loss_gain_interval"][0],
+                       beats_correction=bool(scores["extended"] < scores["correction"]),
+                       beats_measured_only=bool(scores["extended"] < scores["measured_only"]))
+        rows.append(row)
     hidden = [r for r in rows if r["truth"] != "nominal"]
     nominal = [r for r in rows if r["truth"] == "nominal"]
     correct = [r for r in hidden if r["named"] == r["truth"]]
@@ -48,8 +60,23 @@ def run() -> dict:
         "wrong_name_rate": len(wrong) / len(hidden),
         "phi_coverage": (sum(r["covered"] for r in correct) / len(correct)) if correct else float("nan"),
         "false_alarm_rate": sum(r["named"] != "no_discrepancy" for r in nominal) / len(nominal),
-        "gain_positive_rate": None, "median_log_loss_gain": None,  # extend/gain not built yet
+        **_gain_figures([r for r in rows if "gain" in r]),
         "diagnose_s": float(np.median(diagnose_s)), "diagnose_s_max": float(np.max(diagnose_s)),
         "emulator_fit_s": emulator_s, "quick": QUICK,
         "confusion": dict(sorted(confusion.items())),
+    }
+
+
+def _gain_figures(named: list[dict]) -> dict:
+    """Over the named cases: how often the extended model beats the others on held-out trials, and by how much."""
+    if not named:
+        return {"n_gain": 0, "gain_positive_rate": float("nan"), "median_log_loss_gain": float("nan")}
+    rate = lambda key: sum(bool(r[key]) for r in named) / len(named)  # noqa: E731
+    return {
+        "n_gain": len(named), "gain_design_n": GAIN_DESIGN_N,
+        "gain_positive_rate": sum(r["gain"] > 0 for r in named) / len(named),
+        "median_log_loss_gain": float(np.median([r["gain"] for r in named])),
+        "gain_interval_above_zero_rate": sum(r["gain_low"] > 0 for r in named) / len(named),
+        "beats_correction_rate": rate("beats_correction"),
+        "beats_measured_only_rate": rate("beats_measured_only"),
     }

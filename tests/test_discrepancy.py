@@ -62,3 +62,19 @@ def test_an_effect_outside_the_catalogue_gets_no_confident_wrong_name(emulators)
     measured = validate_measured(trials[["ice", "angle_deg", "kp", "ki", "kd", "success"]], min_trials=1)
     report = explain(measured, emulators, n_boot=1000, seed=0)
     assert report["verdict"] in ("unexplained", "ambiguous"), report["reason"]
+
+
+def test_the_simulator_extended_by_the_named_effect_predicts_held_out_trials_better(emulators):
+    """A fixed, strong case (a random one would make the gain's size random): φ̂ from the training
+    part, the design re-simulated with it, and the extended model beats the nominal one on the test part."""
+    from attainment_lite.discrepancy import gain
+    from attainment_lite.discrepancy.held_out import MODELS
+
+    measured = simulate_case(HiddenCase("control_latency", 0.12, 90, seed=5))
+    result = gain(measured, emulators, "control_latency", n_design=64, n_boot=500, progress=False)
+    table = result["table"].set_index("model")
+    assert list(table.index) == list(MODELS)
+    assert (result["n_train"], result["n_test"]) == (60, 30)
+    assert 0.06 <= result["phi_train"] <= 0.15
+    assert result["log_loss_gain_interval"][0] > 0, table
+    assert result["extension"].trials["success"].mean() < result["extension"].nominal_trials["success"].mean()

@@ -121,11 +121,37 @@ def test_diagnose_prints_the_verdict_and_writes_the_json(tmp_path, monkeypatch, 
     import attainment_lite.discrepancy as discrepancy
     from attainment_lite import cli
 
+    from attainment_lite.discrepancy.held_out import MODELS
+
+    calls = []
+
+    def fake_gain(measured, emus, effect, **kwargs):
+        """The gain's plumbing, not its physics (tests/test_discrepancy.py runs the real one)."""
+        calls.append((effect, kwargs["n_design"]))
+        table = pd.DataFrame({"model": list(MODELS), "log_loss": [0.5, 0.2, 0.3, 0.4], "log_loss_low": 0.1,
+                              "log_loss_high": 0.6, "brier": 0.1, "brier_low": 0.05, "brier_high": 0.2,
+                              "log_loss_gain": [0.0, 0.3, 0.2, 0.1], "gain_low": [0.0, 0.1, 0.0, -0.1],
+                              "gain_high": [0.0, 0.5, 0.4, 0.3]})
+        return {"effect": effect, "phi_train": 2.9, "n_train": 133, "n_test": 67, "n_design": kwargs["n_design"],
+                "log_loss_gain": 0.3, "log_loss_gain_interval": [0.1, 0.5], "table": table, "extension": object()}
+
     monkeypatch.setattr(discrepancy, "load_emulators", lambda: emulators)
+    monkeypatch.setattr(discrepancy, "gain", fake_gain)
     path = tmp_path / "measured.csv"
     _measured(200, seed=6, shifts={"steep": 3.0}).to_csv(path, index=False)
-    assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.json"), "--n-boot", "300"]) == 0
-    assert capsys.readouterr().out.startswith("verdict: explained")
-    assert json.loads((tmp_path / "r.json").read_text())["effect"] == "steep"
+    assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.json"), "--n-boot", "300",
+                     "--design-n", "64"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("verdict: explained") and "the extended simulator predicts better" in out
+    data = json.loads((tmp_path / "r.json").read_text())
+    assert data["effect"] == "steep" and calls == [("steep", 64)]
+    assert data["gain"]["log_loss_gain"] == 0.3 and [m["model"] for m in data["gain"]["models"]] == list(MODELS)
+    assert "extension" not in data["gain"]
+    assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.json"), "--n-boot", "300",
+                     "--no-gain"]) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["gain"] is None and len(calls) == 1
+    capsys.readouterr()
+    assert cli.main(["diagnose", str(path), "--design-n", "5"]) == 2
+    assert "--design-n must lie in [10, 512]" in capsys.readouterr().err
     assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.txt")]) == 2
     assert "--json must end in .json" in capsys.readouterr().err

@@ -9,12 +9,22 @@ Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnos
   and where they differ;
 - :mod:`~attainment_lite.discrepancy.explain`: each effect's φ fitted, compared by Bayes
   factors and held-out likelihood, and a verdict that names a cause only with a margin;
+- :mod:`~attainment_lite.discrepancy.extension`: the simulator extended by the named effect,
+  re-simulated on the emulators' design and refitted;
+- :mod:`~attainment_lite.discrepancy.held_out`: the gain, measured on held-out measured trials
+  against the nominal, correction (Kennedy–O'Hagan) and measured-only models;
 - :mod:`~attainment_lite.discrepancy.report`: the verdict in words and as JSON;
+- :mod:`~attainment_lite.discrepancy.power`: how many measured trials name an effect of a given size;
 - :mod:`~attainment_lite.discrepancy.cases`: hidden effects drawn for the tests and the bench.
 """
 
 from .detect import detect
 from .emulator import EffectEmulators, load_emulators
 from .explain import VERDICTS, explain, fit_effects
+from .extension import Extension, extend
+from .held_out import gain
+from .power import power_curve, trials_needed
 
-__all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explain", "VERDICTS"]
+__all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explain", "VERDICTS",
+           "power_curve", "trials_needed",
+           "Extension", "extend", "gain"]

@@ -132,8 +132,14 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
 
 
 def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
-            credible: float = _CREDIBLE) -> dict:
+            credible: float = _CREDIBLE, profiles: dict | None = None) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
+
+    Parameters
+    ----------
+    profiles : dict, optional
+        The effects' p̂ matrices from :func:`~attainment_lite.discrepancy.emulator.profile_matrices`
+        at the measured points, reused when the caller has them.
 
     Returns
     -------
@@ -146,7 +152,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
-    profiles = profile_matrices(X, emulators)
+    profiles = profile_matrices(X, emulators) if profiles is None else profiles
     detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles)
     candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed, credible=credible)
     best, second = candidates.iloc[0], candidates.iloc[1]

@@ -3,7 +3,11 @@
 The JSON keys are a contract: ``verdict``, ``effect``, ``phi``, ``phi_interval``,
 ``p_value``, ``candidates`` (each ``effect``, ``phi``, ``loglik_gain``, with the
 interval, Bayes factor and held-out gain beside them), ``gain`` and ``n_trials``.
-``gain`` is null until the extended model's gain has been measured.
+``gain`` is null unless the extended model's gain was measured
+(:func:`~attainment_lite.discrepancy.held_out.gain`); then it holds ``effect``,
+``phi_train``, ``n_train``, ``n_test``, ``n_design``, ``log_loss_gain`` and its
+``log_loss_gain_interval`` (nats per held-out trial, extended over nominal) and
+``models`` (each model's held-out log-loss and Brier score with intervals).
 """
 
 from __future__ import annotations
@@ -13,7 +17,16 @@ import math
 
 import numpy as np
 
-__all__ = ["report_text", "report_json"]
+__all__ = ["report_text", "report_json", "gain_summary"]
+
+
+def gain_summary(gain: dict | None) -> dict | None:
+    """The gain as plain data: its figures and the models' scores as records (no fitted models)."""
+    if gain is None:
+        return None
+    out = {k: v for k, v in gain.items() if k not in ("table", "extension")}
+    out["models"] = gain["table"].to_dict("records")
+    return out
 
 
 def _plain(value):
@@ -34,7 +47,7 @@ def report_json(report: dict) -> str:
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
                                       "n_trials")}
-    out["gain"] = report.get("gain")
+    out["gain"] = gain_summary(report.get("gain"))
     out["detection"] = {k: v for k, v in detection.items() if k != "cells"}
     if "cells" in detection:
         out["detection"]["cells"] = detection["cells"].to_dict("records")
@@ -56,4 +69,14 @@ def report_text(report: dict) -> str:
         lines.append(f"  {c['effect']:<16} φ̂ = {c['phi']:.3g} ({c['phi_low']:.3g}–{c['phi_high']:.3g}; nominal "
                      f"{c['nominal_phi']:.3g}); log-likelihood gain {c['loglik_gain']:.1f} nats, "
                      f"log Bayes factor {c['log_bf']:.1f}, held-out gain {c['cv_gain']:.1f} nats")
+    g = report.get("gain")
+    if g is not None:
+        lo, hi = g["log_loss_gain_interval"]
+        lines.append(f"gain on {g['n_test']} held-out measured trials ({g['effect']} = {g['phi_train']:.3g} fitted on "
+                     f"the other {g['n_train']}, {g['n_design']} trials re-simulated): log-loss per trial")
+        for row in g["table"].itertuples():
+            lines.append(f"  {row.model:<14} {row.log_loss:.3f} ({row.log_loss_low:.3f}–{row.log_loss_high:.3f}); "
+                         f"gain over nominal {row.log_loss_gain:+.3f} ({row.gain_low:+.3f} to {row.gain_high:+.3f})")
+        lines.append(f"  the extended simulator {'predicts better' if lo > 0 else 'is not shown to predict better'} "
+                     f"than the nominal one (gain {g['log_loss_gain']:+.3f}, 95 % interval {lo:+.3f} to {hi:+.3f})")
     return "\n".join(lines)

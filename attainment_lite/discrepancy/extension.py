@@ -1,0 +1,92 @@
+"""Extend the simulator with a named effect: re-simulate a design in the twin's world and refit.
+
+The extended simulator is the nominal one with the effect at φ̂
+(:class:`attainment_lite.effects.Twin`). Its performance model is fitted, like the
+nominal one, to trials of the simulator on a design -- the first ``n_design`` points
+of the emulators' Sobol design, with the same trial seeds. The nominal model beside it
+is fitted to the nominal outcomes of the same points (read from the committed
+``emulators`` data set, no simulation), so the two differ only by the effect, not by
+the design's size or draw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pandas as pd
+
+from ..space import AXES
+
+__all__ = ["Extension", "extension_design", "extend"]
+
+
+@dataclass
+class Extension:
+    """A simulator extended by one effect, and the nominal one on the same design.
+
+    Attributes
+    ----------
+    effect, phi : the effect switched on and its value φ
+    trials : the extended simulator's trials on the design (the trials schema)
+    model : PerformanceModel fitted to ``trials``
+    nominal_trials, nominal_model : the nominal simulator's trials on the same points, and its model
+    """
+
+    effect: str
+    phi: float
+    trials: pd.DataFrame
+    model: object
+    nominal_trials: pd.DataFrame
+    nominal_model: object
+
+
+def extension_design(n_design: int) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The first ``n_design`` points of the emulators' design (with their trial seeds) and their nominal trials."""
+    from ..datasets import DATASETS, load_dataset
+    from ..designs import sobol_design
+    from ..validation import check_positive_int
+    from .emulator import NOMINAL
+
+    spec = DATASETS["emulators"]
+    n_max = spec.arguments["n"]
+    check_positive_int(n_design, "n_design")
+    if not 10 <= n_design <= n_max:
+        raise ValueError(f"n_design must lie in [10, {n_max}] (the emulators' design has {n_max} points); "
+                         f"got {n_design}")
+    design = sobol_design(n_design, seed=spec.seed)
+    runs = load_dataset("emulators")
+    nominal = runs[runs["effect"] == NOMINAL].set_index("point_id")
+    missing = ~design["trial_id"].isin(nominal.index)
+    if missing.any():  # pragma: no cover - the data set is built from this design
+        raise ValueError(f"the emulators data set lacks design point {design['trial_id'][missing].iloc[0]!r}; "
+                         "regenerate it with `make data-emulators`")
+    nominal_trials = nominal.loc[design["trial_id"]].reset_index()
+    return design, nominal_trials
+
+
+def extend(effect: str, phi: float, *, n_design: int = 256, seed: int = 0, n_jobs: int = 2,
+           progress: bool = True, runner=None) -> Extension:
+    """Re-simulate the design with ``effect`` at ``phi`` and fit the extended performance model.
+
+    Parameters
+    ----------
+    effect, phi : the catalogue effect and its value (checked by :class:`~attainment_lite.effects.Twin`)
+    n_design : int, default 256
+        Points of the emulators' design re-simulated (≤ 512); about 0.3 s a trial on two cores.
+    seed : int
+        Seed of both performance models' fits.
+    n_jobs, progress : the sweep's workers and progress bar
+    runner : callable, optional
+        The extended simulator; default ``Twin({effect: phi})``. Given, it replaces the
+        twin (a test's stand-in, or a twin with several effects).
+    """
+    from ..effects import Twin
+    from ..regions import PerformanceModel
+    from ..sweep import run_sweep
+
+    runner = Twin({effect: phi}) if runner is None else runner
+    design, nominal_trials = extension_design(n_design)
+    trials = run_sweep(design, runner=runner, n_jobs=n_jobs, progress=progress)
+    fit = lambda t: PerformanceModel(seed=seed).fit(t[list(AXES)], t["success"])  # noqa: E731
+    return Extension(effect=effect, phi=float(phi), trials=trials, model=fit(trials),
+                     nominal_trials=nominal_trials, nominal_model=fit(nominal_trials))
