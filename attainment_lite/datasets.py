@@ -18,6 +18,10 @@ name           what it holds
                a twin with each effect at each value of its grid over the
                prior (:data:`EMULATOR_GRID`), same seeds: what the
                measured-data diagnosis fits φ through
+``measured``   150 trials of a twin with a hidden effect, as a measured-data
+               file (what a physical robot's log holds): the measured-data
+               chapter diagnoses it blind, and reads the answer from the
+               sidecar's arguments only at its end
 =============  ===========================================================
 """
 
@@ -76,6 +80,8 @@ class DatasetSpec:
     build: Callable[["DatasetSpec", int, bool], pd.DataFrame]
     #: "verify": ids are make_trial_ids of the rows; "keep": ids of another scheme, checked unique.
     trial_ids: str = "verify"
+    #: "trials": a table of the trials schema; "measured": a measured-data file (:mod:`attainment_lite.measured`).
+    kind: str = "trials"
 
 
 def _sobol(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
@@ -135,6 +141,12 @@ def _emulators(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
     return _paired_runs(design, runs, n_jobs, progress)
 
 
+def _measured(spec: DatasetSpec, n_jobs: int, progress: bool) -> pd.DataFrame:
+    from .measured import measure_twin
+
+    return measure_twin(spec.arguments["twin"], spec.arguments["n"], spec.seed, n_jobs=n_jobs, progress=progress)
+
+
 DATASETS: dict[str, DatasetSpec] = {
     s.name: s
     for s in (
@@ -148,6 +160,8 @@ DATASETS: dict[str, DatasetSpec] = {
         DatasetSpec("emulators", "one Sobol design, nominal and each effect over its grid, same seeds", 512,
                     {"n": 512, "grid": {k: list(v) for k, v in EMULATOR_GRID.items()}}, _emulators,
                     trial_ids="keep"),  # ids "<trial hash>-<effect>=<value>"
+        DatasetSpec("measured", "a twin with a hidden effect, 150 trials, as a measured-data file", 150,
+                    {"n": 150, "twin": {"angle_bias": 3.0}}, _measured, trial_ids="keep", kind="measured"),
     )
 }
 
@@ -168,7 +182,15 @@ def make_dataset(name: str, *, data_dir: Path | str = DATA_DIR, n_jobs: int = 2,
     trials = spec.build(spec, n_jobs, progress)
     trials = trials.drop(columns=["wall_s"], errors="ignore")  # timings differ run to run
     path.parent.mkdir(parents=True, exist_ok=True)
-    save_trials(trials, path)
+    if spec.kind == "measured":
+        from .atomic import atomic_write
+        from .measured import validate_measured
+
+        validate_measured(trials, min_trials=1, source=name)  # what is written reads back as measured data
+        with atomic_write(path, "wb") as fh:
+            trials.to_parquet(fh, index=False)
+    else:
+        save_trials(trials, path)
     write_provenance(path, generator=f"attainment_lite.datasets.make_dataset({name!r}) / make data",
                            arguments=spec.arguments, seed=spec.seed)
     return path
@@ -182,4 +204,8 @@ def load_dataset(name: str, data_dir: Path | str = DATA_DIR) -> pd.DataFrame:
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing; regenerate it with `make data`")
     verify_provenance(path)
+    if DATASETS[name].kind == "measured":
+        from .measured import load_measured
+
+        return load_measured(path)
     return load_trials(path, trial_ids=DATASETS[name].trial_ids)

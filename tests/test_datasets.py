@@ -25,7 +25,7 @@ def test_sweeps_have_the_promised_sizes():
     assert len(load_dataset("sweep2000")) >= 2000
 
 
-@pytest.mark.parametrize("name", list(DATASETS))
+@pytest.mark.parametrize("name", [n for n, spec in DATASETS.items() if spec.kind == "trials"])
 def test_a_few_committed_rows_regenerate_exactly(name):
     trials = load_dataset(name)
     paired = "effect" in trials.columns  # one design run by the nominal simulator and by twins
@@ -39,6 +39,21 @@ def test_a_few_committed_rows_regenerate_exactly(name):
         for column in OUTCOMES:
             want = getattr(row, column)
             assert got[column] == (want.item() if isinstance(want, np.generic) else want), (name, row.trial_id, column)
+
+
+@pytest.mark.parametrize("name", [n for n, spec in DATASETS.items() if spec.kind == "measured"])
+def test_a_committed_measured_file_regenerates_from_its_recipe(name):
+    """A measured file has no seeds (a robot's log has none): its design is rebuilt from the recipe."""
+    spec = DATASETS[name]
+    measured = load_dataset(name)
+    design = designs.sobol_design(spec.arguments["n"], seed=spec.seed)
+    np.testing.assert_allclose(measured[["angle_deg", "kp", "ki", "kd"]].to_numpy(float),
+                               design[["angle_deg", "kp", "ki", "kd"]].to_numpy(float))
+    twin = Twin(spec.arguments["twin"])
+    for i in (0, 7, 41):
+        row = design.iloc[i]
+        got = twin(row.ice, row.angle_deg, row.kp, row.ki, row.kd, int(row.seed)).to_dict()
+        assert (got["success"], got["failure_reason"]) == (measured["success"][i], measured["failure_reason"][i])
 
 
 def test_committed_sweep_design_is_the_documented_sobol_design():

@@ -155,3 +155,46 @@ def test_diagnose_prints_the_verdict_and_writes_the_json(tmp_path, monkeypatch, 
     assert "--design-n must lie in [10, 512]" in capsys.readouterr().err
     assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.txt")]) == 2
     assert "--json must end in .json" in capsys.readouterr().err
+
+
+def test_likelihood_profiles_are_zero_at_the_nominal_value_and_peak_at_the_fit(emulators):
+    from attainment_lite.discrepancy.likelihood import likelihood_profiles
+
+    measured = _measured(300, seed=21, shifts={"steep": 3.0})
+    profiles = likelihood_profiles(measured, emulators)
+    assert set(profiles["effect"]) == set(EFFECTS)
+    for effect, (nominal, _) in EFFECTS.items():
+        own = profiles[profiles["effect"] == effect]
+        assert own.loc[np.isclose(own["phi"], nominal), "loglik_gain"].abs().max() < 1e-9
+    fits = fit_effects(measured, emulators).set_index("effect")
+    steep = profiles[profiles["effect"] == "steep"]
+    assert steep.loc[steep["loglik_gain"].idxmax(), "phi"] == pytest.approx(fits.loc["steep", "phi"])
+    assert steep["loglik_gain"].max() == pytest.approx(fits.loc["steep", "loglik_gain"])
+
+
+def test_the_diagnosis_figures_draw_one_panel_per_ice_state_effect_and_model(emulators):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from attainment_lite.discrepancy import figures
+    from attainment_lite.discrepancy.likelihood import likelihood_profiles
+    measured = _measured(300, seed=22, shifts={"steep": 3.0})
+    report = explain(measured, emulators, n_boot=200)
+    cells = report["detection"]["cells"]
+    axes = figures.plot_discrepancy_cells(cells)
+    framed = sum(len(ax.patches) for ax in axes)
+    assert len(axes) == 2 and framed == int((cells["p_value"] < 0.05).sum())
+    candidates = pd.DataFrame(report["candidates"])
+    axes = figures.plot_likelihood_profiles(likelihood_profiles(measured, emulators), candidates)
+    assert [ax.get_title() for ax in axes][0] == f"{candidates['effect'][0]} (best)"
+    curve = pd.DataFrame({"effect": "steep", "phi": [1.0, 3.0, 1.0, 3.0], "n_trials": [30, 30, 60, 60],
+                          "p_named": [0.1, 0.6, 0.3, 0.9], "p_named_low": 0.0, "p_named_high": 1.0})
+    axes = figures.plot_power_curve(curve, bands={"steep": ((2.0, 4.0),)})
+    assert len(axes) == 1 and len(axes[0].get_legend().get_texts()) == 2
+    table = pd.DataFrame({"model": ["nominal", "extended"], "log_loss": [0.5, 0.2], "log_loss_low": [0.4, 0.1],
+                          "log_loss_high": [0.6, 0.3]})
+    ax = figures.plot_model_scores(table)
+    assert {t.get_text() for t in ax.get_yticklabels()} == {"nominal", "extended"}
+    plt.close("all")

@@ -142,4 +142,4 @@ def gain(measured: pd.DataFrame, emulators, effect: str, *, test_fraction: float
     return {"effect": effect, "phi_train": phi, "n_train": len(train), "n_test": len(test), "n_design": n_design,
             "log_loss_gain": float(row["log_loss_gain"]),
             "log_loss_gain_interval": [float(row["gain_low"]), float(row["gain_high"])],
-            "table": table, "extension": ext}
+            "table": table, "fitted": models, "extension": ext}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["log_likelihood", "profile_log_likelihoods"]
+__all__ = ["log_likelihood", "profile_log_likelihoods", "likelihood_profiles"]
 
 
 def log_likelihood(y: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -16,3 +16,23 @@ def profile_log_likelihoods(y: np.ndarray, P: np.ndarray) -> np.ndarray:
     """ℓ(φ_j) for every row of outcomes y (…, n) and every row of P (J, n): shape (…, J), by one product."""
     log_p, log_q = np.log(P), np.log1p(-P)
     return np.asarray(y, dtype=float) @ (log_p - log_q).T + log_q.sum(axis=1)
+
+
+def likelihood_profiles(measured, emulators):
+    """Each effect's log-likelihood gain over the nominal simulator on its fine φ grid: a long table.
+
+    Columns ``effect``, ``phi`` and ``loglik_gain`` (ℓ(φ) − ℓ₀, nats), for plotting and reading.
+    """
+    import pandas as pd
+
+    from ..space import AXES
+    from .emulator import profile_matrices
+
+    X = measured[list(AXES)]
+    y = measured["success"].to_numpy(bool)
+    l0 = float(log_likelihood(y, emulators.nominal_p(X)))
+    rows = []
+    for effect, prof in profile_matrices(X, emulators).items():
+        gains = profile_log_likelihoods(y, prof["p"]) - l0
+        rows += [{"effect": effect, "phi": float(phi), "loglik_gain": float(g)} for phi, g in zip(prof["phi"], gains)]
+    return pd.DataFrame(rows)
