@@ -6,3 +6,4 @@ chapters:
   - file: book/simulation
   - file: book/features
   - file: book/regions
+  - file: book/measured

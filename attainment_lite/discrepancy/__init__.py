@@ -5,6 +5,8 @@ Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnos
 - :mod:`~attainment_lite.discrepancy.emulator`: p̂(x | effect, φ) from the committed
   emulator runs, fitted once and cached;
 - :mod:`~attainment_lite.discrepancy.likelihood`: Bernoulli log-likelihoods;
+- :mod:`~attainment_lite.discrepancy.reasons`: P(failure reason | x, effect, φ) from the emulator runs,
+  and the check of the measured failures' reasons under each candidate (success alone cannot separate some causes);
 - :mod:`~attainment_lite.discrepancy.detect`: the test of "measured = nominal simulator",
   and where they differ;
 - :mod:`~attainment_lite.discrepancy.explain`: each effect's φ fitted, compared by Bayes
@@ -14,6 +16,7 @@ Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnos
 - :mod:`~attainment_lite.discrepancy.held_out`: the gain, measured on held-out measured trials
   against the nominal, correction (Kennedy–O'Hagan) and measured-only models;
 - :mod:`~attainment_lite.discrepancy.report`: the verdict in words and as JSON;
+- :mod:`~attainment_lite.discrepancy.figures`: the diagnosis's figures (where, profiles, power, gain);
 - :mod:`~attainment_lite.discrepancy.power`: how many measured trials name an effect of a given size;
 - :mod:`~attainment_lite.discrepancy.cases`: hidden effects drawn for the tests and the bench.
 """
@@ -24,7 +27,9 @@ from .explain import VERDICTS, explain, fit_effects
 from .extension import Extension, extend
 from .held_out import gain
 from .power import power_curve, trials_needed
+from .reasons import ReasonModel, load_reason_model, reason_check, reason_log_likelihood
 
 __all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explain", "VERDICTS",
            "power_curve", "trials_needed",
-           "Extension", "extend", "gain"]
+           "Extension", "extend", "gain",
+           "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check"]

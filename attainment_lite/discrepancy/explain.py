@@ -26,7 +26,9 @@ simulator a less grippy ramp reads as an angle bias and a heavier wheel rotor as
 lower torque limit (the slipping side's gain limit depends on their ratio), both with
 overwhelming Bayes factors (``tests/test_discrepancy.py`` pins the second as a known
 limitation). Telling such causes apart needs other evidence than success, e.g. the
-failure reason or the camera's angle reading.
+failure reason or the camera's angle reading: when the measured table has the reasons,
+the report carries their check (:mod:`~attainment_lite.discrepancy.reasons`), which
+does not change the verdict.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from ..space import AXES
 from .detect import detect
 from .emulator import profile_matrices
 from .likelihood import log_likelihood, profile_log_likelihoods
+from .reasons import load_reason_model, reason_check, reason_column
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain"]
 
@@ -148,7 +151,10 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         (the ``credible`` interval, 90 % by default; for ``explained``, None otherwise), ``p_value`` (detection), ``candidates`` (the
         :func:`fit_effects` table as records), ``ambiguous_between`` and ``separating_points``
         (for ``ambiguous``), ``fit_after_p`` (goodness of fit of the best candidate),
-        ``reason`` (the verdict in words), ``n_trials`` and ``detection`` (the full result).
+        ``reason`` (the verdict in words), ``n_trials``, ``detection`` (the full result) and
+        ``reason_check`` (:func:`~attainment_lite.discrepancy.reasons.reason_check` of the failures'
+        reasons at the candidates' φ̂, when the table has a reason column; None otherwise). The
+        verdict reads success only.
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
@@ -159,7 +165,10 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     report = {"verdict": None, "effect": None, "phi": None, "phi_interval": None,
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
               "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
-              "n_trials": int(len(y)), "detection": detection}
+              "n_trials": int(len(y)), "detection": detection, "reason_check": None}
+    if reason_column(measured) is not None:
+        report["reason_check"] = reason_check(measured, load_reason_model(), report["candidates"],
+                                              n_boot=n_boot, seed=seed + 2, alpha=ALPHA)
     if detection["p_value"] >= ALPHA:
         report.update(verdict="no_discrepancy", reason=(
             f"the measured outcomes are consistent with the nominal simulator (p = {detection['p_value']:.3g})"))

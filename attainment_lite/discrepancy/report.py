@@ -8,6 +8,8 @@ interval, Bayes factor and held-out gain beside them), ``gain`` and ``n_trials``
 ``phi_train``, ``n_train``, ``n_test``, ``n_design``, ``log_loss_gain`` and its
 ``log_loss_gain_interval`` (nats per held-out trial, extended over nominal) and
 ``models`` (each model's held-out log-loss and Brier score with intervals).
+``reason_check`` is null unless the measured table has failure reasons; then it is
+:func:`~attainment_lite.discrepancy.reasons.reason_check`'s result.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ def gain_summary(gain: dict | None) -> dict | None:
     """The gain as plain data: its figures and the models' scores as records (no fitted models)."""
     if gain is None:
         return None
-    out = {k: v for k, v in gain.items() if k not in ("table", "extension")}
+    out = {k: v for k, v in gain.items() if k not in ("table", "fitted", "extension")}
     out["models"] = gain["table"].to_dict("records")
     return out
 
@@ -46,7 +48,7 @@ def report_json(report: dict) -> str:
     detection = report.get("detection") or {}
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
-                                      "n_trials")}
+                                      "n_trials", "reason_check")}
     out["gain"] = gain_summary(report.get("gain"))
     out["detection"] = {k: v for k, v in detection.items() if k != "cells"}
     if "cells" in detection:
@@ -69,6 +71,17 @@ def report_text(report: dict) -> str:
         lines.append(f"  {c['effect']:<16} φ̂ = {c['phi']:.3g} ({c['phi_low']:.3g}–{c['phi_high']:.3g}; nominal "
                      f"{c['nominal_phi']:.3g}); log-likelihood gain {c['loglik_gain']:.1f} nats, "
                      f"log Bayes factor {c['log_bf']:.1f}, held-out gain {c['cv_gain']:.1f} nats")
+    rc = report.get("reason_check")
+    if rc is not None:
+        lines.append(f"failure reasons ({rc['n_failures']} failures) "
+                     f"{'agree' if rc['agrees'] else 'disagree'} with {rc['best_effect']} = {rc['best_phi']:.3g} "
+                     f"(reason deviance test p = {rc['p_value']:.3g}; reason counts p = {rc['counts_p_value']:.3g}; "
+                     f"combined {rc['combined_p_value']:.3g})"
+                     + ("" if rc["agrees"] else ": a cause outside the catalogue, or more than one"))
+        if rc["favoured"] is not None:
+            fav = next(c for c in rc["candidates"] if c["effect"] == rc["favoured"])
+            lines.append(f"  the reasons favour {fav['effect']} (reason log-likelihood gain over nominal "
+                         f"{fav['loglik_gain']:+.1f} nats; {rc['best_effect']} {rc['candidates'][0]['loglik_gain']:+.1f})")
     g = report.get("gain")
     if g is not None:
         lo, hi = g["log_loss_gain_interval"]

@@ -1,0 +1,260 @@
+"""Failure reasons as evidence: P(reason | failure, x, effect, φ) from the committed emulator runs.
+
+Success alone cannot tell apart causes with the same success signature (a less grippy
+ramp reads as an angle bias, a heavier wheel rotor as a lower torque limit). The
+measured failures' reasons (slid back, stalled, slipped off the side, flipped, timed out)
+can: here they are scored under each candidate that :func:`~attainment_lite.discrepancy.explain.explain`
+fitted on success, and tested under the best one.
+
+The model: for each emulator run (the nominal one, and each effect at each grid value),
+a k-nearest-neighbour estimate over the run's *failing* trials in scaled x (each axis over
+its design range, :data:`attainment_lite.space.DESIGN_SPACE`), shrunk towards the run's
+overall reason frequencies (themselves smoothed, so no reason has probability 0); between
+grid values of φ the two neighbouring runs' probabilities are mixed linearly in φ, and the
+nominal value of φ is the nominal run. It is fitted once per process
+(:func:`load_reason_model`), keyed by the data file's SHA-256.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from ..data import FAILURE_REASONS
+from ..effects import EFFECTS
+from ..space import AXES, DESIGN_SPACE
+from ..validation import check_positive_int, check_probability, check_seed
+from .emulator import NOMINAL, _nominal_value
+
+__all__ = ["REASONS", "ReasonModel", "load_reason_model", "reason_column", "reason_log_likelihood",
+           "reason_check"]
+
+#: The failure reasons, in the order of the model's probability columns ("none" is a success).
+REASONS: tuple[str, ...] = tuple(r for r in FAILURE_REASONS if r != "none")
+# k and strength maximise the held-out reason log-likelihood on the committed runs (4 folds of their
+# design points; k in 5-40, strength in 1-8); there the check's level at the runs' own φ was 0.02.
+_K = 15          # neighbours: about a tenth of a run's failures on one surface
+_STRENGTH = 2.0  # pseudo-trials of the run's overall frequencies added to the k neighbours
+_FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies (none is impossible)
+
+
+def _scaled(X: pd.DataFrame) -> np.ndarray:
+    """x with each axis divided by its design range (so that Kp and Kd weigh alike)."""
+    return np.column_stack([(X[a].to_numpy(float) - DESIGN_SPACE[a][0]) / (DESIGN_SPACE[a][1] - DESIGN_SPACE[a][0])
+                            for a in AXES])
+
+
+class _RunEstimate:
+    """One run's smoothed kNN estimate of P(reason | failure, x)."""
+
+    def __init__(self, X: np.ndarray, codes: np.ndarray, k: int, strength: float, floor: float):
+        from sklearn.neighbors import NearestNeighbors
+
+        counts = np.bincount(codes, minlength=len(REASONS))
+        self.base = (counts + floor) / (counts.sum() + floor * len(REASONS))
+        self.k, self.strength, self.codes = min(k, len(codes)), strength, codes
+        self.nn = NearestNeighbors(n_neighbors=self.k).fit(X) if self.k else None
+
+    def proba(self, Xs: np.ndarray) -> np.ndarray:
+        if self.nn is None or not len(Xs):
+            return np.tile(self.base, (len(Xs), 1))
+        idx = self.nn.kneighbors(Xs, return_distance=False)
+        near = (self.codes[idx][..., None] == np.arange(len(REASONS))).sum(axis=1)
+        return (near + self.strength * self.base) / (self.k + self.strength)
+
+
+class ReasonModel:
+    """P(reason | failure, x, effect, φ), fitted once from the emulator runs.
+
+    Parameters
+    ----------
+    k : int
+        Neighbours in each run's failing trials.
+    strength : float
+        Weight, in trials, of the run's overall reason frequencies against the k neighbours.
+    floor : float
+        Pseudo-count of every reason in a run's overall frequencies.
+
+    Attributes
+    ----------
+    grids_ : dict effect -> ndarray
+        The φ values with a run, the nominal value included, sorted (as the emulators' grids).
+    nominal_values_ : dict effect -> float
+        φ of the nominal simulator.
+    """
+
+    def __init__(self, k: int = _K, strength: float = _STRENGTH, floor: float = _FLOOR):
+        if not (isinstance(k, (int, np.integer)) and k >= 1):
+            raise ValueError(f"k must be a positive integer; got {k!r}")
+        if not (np.isfinite(strength) and strength > 0 and np.isfinite(floor) and floor > 0):
+            raise ValueError(f"strength and floor must be positive; got {strength!r} and {floor!r}")
+        self.k, self.strength, self.floor = int(k), float(strength), float(floor)
+
+    def fit(self, runs: pd.DataFrame) -> "ReasonModel":
+        """One estimate per run of the emulators table (columns ``effect``, ``effect_value``, ``failure_reason``)."""
+        missing = [c for c in ("effect", "effect_value", "success", "failure_reason", *AXES) if c not in runs.columns]
+        if missing:
+            raise ValueError(f"emulator runs lack column(s) {missing}; expected the 'emulators' data set")
+        fail = runs[~runs["success"].to_numpy(bool)]
+        reasons = fail["failure_reason"].astype(str)
+        unknown = sorted(set(reasons) - set(REASONS))
+        if unknown:
+            raise ValueError(f"emulator runs: column 'failure_reason' holds {unknown} on failed trials; "
+                             f"expected one of {REASONS}")
+        codes = reasons.map({r: i for i, r in enumerate(REASONS)}).to_numpy(int)
+        Xs = _scaled(fail)
+        estimate = lambda mask: _RunEstimate(Xs[mask], codes[mask], self.k, self.strength, self.floor)  # noqa: E731
+        if not (runs["effect"] == NOMINAL).any():
+            raise ValueError("emulator runs have no nominal run (effect == 'nominal')")
+        effect, value = fail["effect"].to_numpy(), fail["effect_value"].to_numpy(float)
+        self.runs_ = {(NOMINAL, None): estimate(effect == NOMINAL)}
+        self.nominal_values_ = {e: _nominal_value(e) for e in EFFECTS}
+        self.grids_ = {}
+        for name in EFFECTS:
+            values = sorted(float(v) for v in runs.loc[runs["effect"] == name, "effect_value"].unique())
+            if not values:
+                raise ValueError(f"emulator runs have no run of effect {name!r}")
+            for v in values:
+                self.runs_[(name, v)] = estimate((effect == name) & (value == v))
+            self.grids_[name] = np.array(sorted(values + [self.nominal_values_[name]]))
+        return self
+
+    def _run(self, effect: str, value: float) -> _RunEstimate:
+        return self.runs_[(NOMINAL, None)] if value == self.nominal_values_[effect] else self.runs_[(effect, value)]
+
+    def proba(self, X: pd.DataFrame, effect: str = NOMINAL, phi: float | None = None) -> np.ndarray:
+        """P(reason | failure, x_i, effect, φ) as an array (n, len(REASONS)); ``effect="nominal"`` needs no φ."""
+        Xs = _scaled(X)
+        if effect == NOMINAL:
+            return self.runs_[(NOMINAL, None)].proba(Xs)
+        if effect not in self.grids_:
+            raise ValueError(f"effect must be 'nominal' or one of {list(self.grids_)}; got {effect!r}")
+        grid = self.grids_[effect]
+        if phi is None or not np.isfinite(phi) or not grid[0] <= phi <= grid[-1]:
+            raise ValueError(f"{effect}: φ must lie in the runs' range [{grid[0]:g}, {grid[-1]:g}]; got {phi!r}")
+        j = int(np.clip(np.searchsorted(grid, phi, side="right") - 1, 0, len(grid) - 2))
+        w = (phi - grid[j]) / (grid[j + 1] - grid[j])
+        low = self._run(effect, float(grid[j])).proba(Xs)
+        return low if w == 0 else (1 - w) * low + w * self._run(effect, float(grid[j + 1])).proba(Xs)
+
+
+_FITTED: dict[tuple, ReasonModel] = {}
+
+
+def load_reason_model(*, k: int = _K, strength: float = _STRENGTH, floor: float = _FLOOR) -> ReasonModel:
+    """The reason model of the committed ``emulators`` data set, fitted once per process (keyed by its SHA-256)."""
+    from ..datasets import dataset_path, load_dataset
+    from ..provenance import read_sidecar
+
+    runs = load_dataset("emulators")  # checks the file against its sidecar
+    key = (read_sidecar(dataset_path("emulators"))["sha256"], int(k), float(strength), float(floor))
+    if key not in _FITTED:
+        _FITTED[key] = ReasonModel(k=k, strength=strength, floor=floor).fit(runs)
+    return _FITTED[key]
+
+
+def reason_column(measured: pd.DataFrame) -> str | None:
+    """The measured table's failure-reason column: ``reason`` (a measured file) or ``failure_reason`` (validated)."""
+    present = [c for c in ("reason", "failure_reason") if c in measured.columns]
+    if len(present) == 2:
+        raise ValueError("measured table has both 'reason' and 'failure_reason'; give the failure reason once")
+    return present[0] if present else None
+
+
+def _failures(measured: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray]:
+    """The failed trials' x and reason codes, every row's reason checked against its outcome."""
+    col = reason_column(measured)
+    if col is None:
+        raise ValueError("measured table has no failure-reason column ('reason' or 'failure_reason')")
+    if "success" not in measured.columns or not pd.api.types.is_bool_dtype(measured["success"]):
+        raise ValueError("measured table: column 'success' must be present and boolean")
+    success = measured["success"].to_numpy(bool)
+    raw = measured[col]
+    labels = raw.astype(object).where(raw.notna(), None).to_numpy()
+    ids = measured["trial_id"].to_numpy() if "trial_id" in measured.columns else measured.index.to_numpy()
+    for i, (ok, r) in enumerate(zip(success, labels)):
+        why = None
+        if r not in FAILURE_REASONS:
+            why = f"{r!r} is not a failure reason (expected one of {FAILURE_REASONS})"
+        elif ok and r != "none":
+            why = f"success is True but the reason is {r!r}; a success has reason 'none'"
+        elif not ok and r == "none":
+            why = f"a failed trial has reason 'none'; it needs one of {REASONS}"
+        if why:
+            raise ValueError(f"measured table, column {col!r}, row {ids[i]!r}: {why}")
+    codes = np.array([REASONS.index(r) for r in labels[~success]], dtype=int)
+    return measured.loc[~success, list(AXES)], codes
+
+
+def _loglik(P: np.ndarray, codes: np.ndarray) -> float:
+    return float(np.log(P[np.arange(len(codes)), codes]).sum())
+
+
+def reason_log_likelihood(measured: pd.DataFrame, model: ReasonModel, effect: str = NOMINAL,
+                          phi: float | None = None) -> float:
+    """Σ over the measured failures of log P(reason | failure, x, effect, φ); successes contribute nothing."""
+    X, codes = _failures(measured)
+    return _loglik(model.proba(X, effect, phi), codes) if len(codes) else 0.0
+
+
+def reason_check(measured: pd.DataFrame, model: ReasonModel, candidates, *, n_boot: int = 2000, seed: int = 0,
+                 alpha: float = 0.05) -> dict:
+    """The candidates scored by the failures' reasons, and the best one's goodness of fit.
+
+    Parameters
+    ----------
+    candidates : list of mappings or DataFrame
+        ``effect`` and ``phi`` (φ̂) of each candidate, best first (explain's ``candidates``).
+
+    Returns
+    -------
+    dict
+        ``n_failures``, ``counts`` (the measured reasons), ``expected`` (their expected counts under
+        the best candidate), ``nominal_loglik``, ``candidates``
+        (each ``effect``, ``phi``, ``loglik`` and ``loglik_gain`` over nominal, nats),
+        ``best_effect``/``best_phi`` (the first candidate), ``deviance`` (−2 × its reason
+        log-likelihood), ``p_value`` (parametric bootstrap of the reasons at the measured
+        failures, ``n_boot`` draws from ``seed``), ``pearson`` and ``counts_p_value`` (the
+        same test with the Pearson statistic of the reason counts against ``expected``: the
+        deviance is conservative where the smoothed model is less sharp than the truth, the
+        counts test sees a reason that is too frequent overall), ``combined_p_value`` (the
+        smaller of the two, doubled: Bonferroni), ``agrees`` (combined p ≥ ``alpha``) and ``favoured`` (the candidate with the largest gain; None without failures).
+    """
+    n_boot, seed, alpha = check_positive_int(n_boot, "n_boot"), check_seed(seed), check_probability(alpha, "alpha")
+    records = candidates.to_dict("records") if isinstance(candidates, pd.DataFrame) else list(candidates)
+    if not records or not all(isinstance(c, Mapping) and "effect" in c and "phi" in c for c in records):
+        raise ValueError("candidates must be a non-empty list of records with 'effect' and 'phi'")
+    X, codes = _failures(measured)
+    n = len(codes)
+    l0 = _loglik(model.proba(X), codes) if n else 0.0
+    scored = []
+    for c in records:
+        P = model.proba(X, c["effect"], float(c["phi"]))
+        ll = _loglik(P, codes) if n else 0.0
+        scored.append({"effect": str(c["effect"]), "phi": float(c["phi"]), "loglik": ll, "loglik_gain": ll - l0})
+        if len(scored) == 1:
+            P_best = P
+    deviance = -2 * scored[0]["loglik"]
+    expected = P_best.sum(axis=0)
+    pearson = float(np.sum((np.bincount(codes, minlength=len(REASONS)) - expected) ** 2 / expected)) if n else 0.0
+    p_value = counts_p_value = 1.0
+    if n:
+        u = np.random.default_rng(seed).random((n_boot, n, 1))
+        draws = np.minimum((u > np.cumsum(P_best, axis=1)).sum(axis=2), len(REASONS) - 1)
+        boot = -2 * np.log(P_best[np.arange(n), draws]).sum(axis=1)
+        p_value = float((1 + np.sum(boot >= deviance)) / (1 + n_boot))
+        boot_counts = (draws[..., None] == np.arange(len(REASONS))).sum(axis=1)
+        boot_pearson = np.sum((boot_counts - expected) ** 2 / expected, axis=1)
+        counts_p_value = float((1 + np.sum(boot_pearson >= pearson - 1e-9)) / (1 + n_boot))
+    return {
+        "n_failures": int(n), "counts": {r: int(np.sum(codes == i)) for i, r in enumerate(REASONS)},
+        "expected": {r: float(e) for r, e in zip(REASONS, expected)},
+        "nominal_loglik": l0, "candidates": scored,
+        "best_effect": scored[0]["effect"], "best_phi": scored[0]["phi"],
+        "deviance": float(deviance), "p_value": p_value, "pearson": pearson, "counts_p_value": counts_p_value,
+        "combined_p_value": min(1.0, 2 * min(p_value, counts_p_value)),
+        "alpha": float(alpha), "agrees": bool(min(1.0, 2 * min(p_value, counts_p_value)) >= alpha),
+        "favoured": max(scored, key=lambda c: c["loglik_gain"])["effect"] if n else None,
+    }
