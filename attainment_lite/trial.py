@@ -32,7 +32,7 @@ from .controller import PIDGains, WheelSpeedPID, check_gains
 from .data import FAILURE_REASONS
 from .validation import check_positive_int, check_real, check_seed
 from .world import (AXLE_HEIGHT_M, WHEEL_XY_M, MAX_BUILD_ANGLE_DEG, World, WorldConfig, build_world,
-                    check_angle_deg, check_ice)
+                    check_angle_deg, check_ice, import_pybullet)
 
 __all__ = ["FAILURE_REASONS", "TrialConfig", "TrialResult", "run_trial", "trial_step_rates"]
 
@@ -173,7 +173,7 @@ def make_controller(gains: PIDGains, world: WorldConfig, config: TrialConfig) ->
 
 
 def _setup_client(config: TrialConfig):
-    import pybullet as p
+    p = import_pybullet()
 
     c = p.connect(p.DIRECT)
     p.setPhysicsEngineParameter(fixedTimeStep=1.0 / config.physics_hz, numSolverIterations=config.solver_iterations,
@@ -184,7 +184,7 @@ def _setup_client(config: TrialConfig):
 def _simulate(world: World, pid: WheelSpeedPID, tc: TrialConfig, *, record: bool,
               max_steps: int | None = None, stop_on_outcome: bool = True):
     """Run the control loop; return (reason, time, progress, lateral, rows, n_steps)."""
-    import pybullet as p
+    p = import_pybullet()
 
     c, robot, wheels = world.client_id, world.robot_id, world.wheel_joints
     cfg = world.config
@@ -330,7 +330,7 @@ def run_trial(ice: bool | int, angle_deg: float, kp: float, ki: float, kd: float
     -------
     TrialResult
     """
-    import pybullet as p
+    p = import_pybullet()
 
     try:
         max_angle = float(max_angle_deg)
@@ -368,7 +368,7 @@ def run_trial(ice: bool | int, angle_deg: float, kp: float, ki: float, kd: float
 
 def _start_rolling(world: World) -> None:
     """Give the robot its set-point speed, wheels rolling without slip."""
-    import pybullet as p
+    p = import_pybullet()
 
     cfg = world.config
     v = 0.4 * cfg.max_wheel_speed_rad_s * cfg.wheel_radius_m
@@ -395,7 +395,7 @@ def trial_step_rates(seed: int = 0, n_steps: int = 1200, *, angle_deg: float = 0
     dict
         ``raw_steps_per_s``, ``loop_steps_per_s`` and their ``ratio``.
     """
-    import pybullet as p
+    p = import_pybullet()
 
     seed = check_seed(seed)
     check_positive_int(n_steps, "n_steps", minimum=10)

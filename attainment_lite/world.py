@@ -28,11 +28,49 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .validation import check_real
+
+#: The line pybullet prints to stderr when it is imported; kept out of notebooks and logs.
+PYBULLET_BANNER = "pybullet build time"
+
+
+def without_banner(text: str) -> str:
+    """``text`` without pybullet's build-time banner lines; every other line kept."""
+    return "".join(line for line in text.splitlines(keepends=True) if not line.startswith(PYBULLET_BANNER))
+
+
+def import_pybullet():
+    """The ``pybullet`` module, imported once without its build-time banner.
+
+    pybullet's C extension writes "pybullet build time: ..." to file descriptor 2 when
+    it loads, which lands in every executed notebook (once per worker). The import
+    runs with fd 2 captured; every other line it wrote is passed on to stderr, so a real
+    warning is never lost.
+    """
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    import tempfile
+
+    with tempfile.TemporaryFile() as captured:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(captured.fileno(), 2)
+        try:
+            import pybullet
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        captured.seek(0)
+        text = captured.read().decode(errors="replace")
+    rest = without_banner(text)
+    if rest:
+        sys.stderr.write(rest)
+    return pybullet
 
 __all__ = [
     "WorldConfig",
@@ -404,7 +442,7 @@ def build_world(client_id: int, angle_deg: float, ice: bool | int, config: World
         motors are already switched off, so the wheels are free until torques
         are applied.
     """
-    import pybullet as p
+    p = import_pybullet()
     import pybullet_data
 
     angle = check_angle_deg(angle_deg, MAX_BUILD_ANGLE_DEG)
@@ -634,7 +672,7 @@ def render(angle_deg: float, ice: bool | int, config: WorldConfig = WorldConfig(
     numpy.ndarray
         RGB image, shape (height, width, 3), dtype uint8.
     """
-    import pybullet as p
+    p = import_pybullet()
 
     if view not in ("overview", "onboard"):
         raise ValueError(f"view must be 'overview' or 'onboard'; got {view!r}")

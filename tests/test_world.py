@@ -164,3 +164,17 @@ def test_unpowered_coupled_robot_still_rolls_freely(client):
         p.stepSimulation(physicsClientId=client)
     omega = _wheel_speeds(client, w)
     assert np.all(omega < -0.5)  # rolling backwards down the slope
+
+
+def test_importing_pybullet_through_the_package_prints_no_build_banner():
+    """The banner landed in every executed notebook; nothing else pybullet prints is dropped."""
+    import subprocess
+    import sys
+
+    from attainment_lite.world import PYBULLET_BANNER, without_banner
+
+    code = "from attainment_lite.trial import run_trial; run_trial(0, 5.0, 0.5, 1e-5, 0.0, 0)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert PYBULLET_BANNER not in out.stderr + out.stdout
+    text = f"{PYBULLET_BANNER}: Jan 29 2025\nwarning: something real\n"
+    assert without_banner(text) == "warning: something real\n"
