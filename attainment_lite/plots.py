@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["OKABE_ITO", "SURFACE_COLOURS", "show_images", "plot_image_grid", "plot_traversal", "plot_mi_matrix",
            "plot_trajectories", "plot_success_curve", "plot_effect_signatures", "PAPER_PANELS",
-           "PAPER_WORKED_GAINS", "HIDDEN_TREATMENTS", "ICE_READINGS", "slice_grid", "hidden_points", "region_map",
+           "PAPER_WORKED_GAINS", "HIDDEN_TREATMENTS", "TRIAL_MARKS", "ICE_READINGS", "slice_grid", "hidden_points", "region_map",
            "plot_region_slice", "plot_paper_panels"]
 
 OKABE_ITO = {
@@ -183,8 +183,9 @@ def plot_effect_signatures(deltas, ax=None):
 
 # --- Attainment regions -------------------------------------------------------------
 
-#: How the region slices draw outcomes: failures red, successes grey (the paper's colours).
-FAILURE_COLOUR, SUCCESS_COLOUR = OKABE_ITO["vermillion"], "#9A9A9A"
+#: How the region slices draw outcomes: failures red (Paul Tol's vibrant red, colour-blind safe),
+#: successes grey with a dark edge (the paper's reading).
+FAILURE_COLOUR, SUCCESS_COLOUR, SUCCESS_EDGE = "#CC3311", "#D0D0D0", "#333333"
 AXIS_LABELS = {"ice": "ice", "angle_deg": "ramp angle (°)", "kp": "Kp", "ki": "Ki (1/s)", "kd": "Kd (s)"}
 
 #: The paper's six panels: (title, x axis, y axis, fixed values of the other axes).
@@ -203,19 +204,26 @@ PAPER_WORKED_GAINS = {"ki": 1e-5, "kd": 0.0}
 
 #: How a slice treats the axes it does not show, each in a sentence for a figure caption.
 HIDDEN_TREATMENTS = {
-    "fixed": ("Colour: p̂(x) with each axis not shown held at one value; hatched with a black edge: "
-              "p̂ ≥ η; white dashes: P[p̂ > η] ≥ the confidence level."),
-    "share": ("Colour: the share of the design range of the axes named after “share over” in each title "
-              "(a scrambled Sobol set, ice taken as 0 and 1) at which p̂ ≥ η; hatched with a black edge: "
-              "share 1, every such setting attains; white dots: share 0.5."),
-    "max": ("Colour: the largest p̂ over the design range of the axes named after “max p̂ over” in each "
-            "title (a scrambled Sobol set, ice taken as 0 and 1); hatched with a black edge: max p̂ ≥ η, "
-            "some such setting attains (the region's projection)."),
+    "fixed": ("Shading (white to grey): p̂(x) with each axis not shown held at one value; light blue with a "
+              "black edge: the attainment region p̂ ≥ η; dark dashes: the probabilistic reading "
+              "P[p̂ > η] ≥ the confidence level."),
+    "share": ("Shading (white to purple): the share of the design range of the axes named after “share over” "
+              "in each title (a scrambled Sobol set, ice taken as 0 and 1) at which p̂ ≥ η; light blue with a "
+              "black edge: share 1, every such setting attains; dark dots: share 0.5."),
+    "max": ("Shading (white to grey): the largest p̂ over the design range of the axes named after “max p̂ "
+            "over” in each title (a scrambled Sobol set, ice taken as 0 and 1); light blue with a black edge: "
+            "max p̂ ≥ η, some such setting attains (the region's projection)."),
 }
+#: What the marks on a slice are, a sentence for a caption.
+TRIAL_MARKS = "Red crosses: failed trials; grey dots with a dark edge: successful trials."
 #: How a slice reads ice, shown or held: ``"binary"`` 0 or 1, ``"probability"`` P[ice] with the mixture.
 ICE_READINGS = ("binary", "probability")
 _TITLE_PREFIX = {"share": "share over", "max": "max p̂ over"}
-_COLOUR_MAPS = {"fixed": "cividis", "share": "viridis", "max": "cividis"}
+#: Light maps, so that the trials and the region's fill stay visible over them.
+_COLOUR_MAPS = {"fixed": ("#FFFFFF", "#A8A8A8"), "share": ("#FFFFFF", "#B9A3CF"), "max": ("#FFFFFF", "#A8A8A8")}
+#: The region's fill (Paul Tol's light cyan, colour-blind safe) and the panels' font sizes (pt).
+REGION_FILL = "#88CCEE"
+_FONT = {"title": 10.5, "label": 10.5, "tick": 9.5}
 _BLOCK_ROWS = 1 << 17  # rows a call to predict_success: ~5 MB of inputs
 _BAND_GAP = 1e-3  # contours cross between two ice bands within this distance of their common edge
 
@@ -453,8 +461,12 @@ def _dress_axis(ax, which: str, axis: str, coords: np.ndarray, ice: str) -> None
         set_ticks(coords, [SURFACE_LABELS[int(c)] for c in coords])
         set_label(AXIS_LABELS[axis])
     else:
-        set_lim(coords[0], coords[-1])
+        from matplotlib.ticker import MaxNLocator
+
+        pad = 0.04 * (coords[-1] - coords[0]) if axis == "ice" else 0.0  # trials at P[ice] 0 and 1 off the frame
+        set_lim(coords[0] - pad, coords[-1] + pad)
         set_label("P[ice]" if axis == "ice" else AXIS_LABELS[axis])
+        (ax.xaxis if which == "x" else ax.yaxis).set_major_locator(MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5, 10]))
 
 
 def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: float = 0.8, confidence: float = 0.95,
@@ -464,20 +476,21 @@ def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: floa
 
     The paper's panels leave the axes not shown unrestricted; a slice can fix
     them or range over their design ranges (:func:`region_map`), as ``hidden``
-    says. In every treatment the hatched area with a black edge is what
-    attains:
+    says. In every treatment the light blue area with a black edge is what
+    attains (the paper's reading: the region as a fill with its boundary):
 
-    * ``"fixed"``: colour p̂(x) (cividis); hatched, p̂ ≥ η; white dashes, the
-      probabilistic reading P[p̂ > η] ≥ confidence.
-    * ``"share"``: colour the share of the hidden range with p̂ ≥ η (viridis, a
-      different map because it is not a probability of success); hatched,
-      share 1, every hidden setting attains; white dots, share 0.5.
-    * ``"max"``: colour the largest p̂ over the hidden range (cividis, as p̂);
-      hatched, max p̂ ≥ η, some hidden setting attains.
+    * ``"fixed"``: shading p̂(x) (white to grey); light blue with a black edge,
+      p̂ ≥ η; dark dashes, the probabilistic reading P[p̂ > η] ≥ confidence.
+    * ``"share"``: shading the share of the hidden range with p̂ ≥ η (white to
+      purple, a different map because it is not a probability of success); light
+      blue, share 1, every hidden setting attains; dark dots, share 0.5.
+    * ``"max"``: shading the largest p̂ over the hidden range (as p̂); light blue,
+      max p̂ ≥ η, some hidden setting attains.
 
     ``"share"`` and ``"max"`` add a second title line naming the axes they
     range over, and draw no probabilistic reading (``confidence`` is unused).
-    Trials are drawn as failures (red crosses) and successes (grey dots).
+    Trials are drawn as failures (red crosses) and successes (grey dots with a dark
+    edge), over a light shading so that both stay visible (:data:`TRIAL_MARKS`).
 
     A shown ice axis is drawn as what it is, two bands, "no ice" (cells over
     [−0.5, 0.5]) and "ice" ([0.5, 1.5]), whose boundaries step between them.
@@ -489,7 +502,10 @@ def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: floa
     xs, ys, values = region_map(model, x_axis, y_axis, fixed, hidden=hidden, eta=eta, resolution=resolution,
                                 n_hidden=n_hidden, seed=seed, ice=ice)
     # With equal-size coordinates "auto" shading centres a cell on each grid point: an ice band spans level ± ½.
-    mesh = ax.pcolormesh(xs, ys, values, cmap=_COLOUR_MAPS[hidden], vmin=0, vmax=1, shading="auto")
+    from matplotlib.colors import LinearSegmentedColormap
+
+    cmap = LinearSegmentedColormap.from_list(f"light_{hidden}", _COLOUR_MAPS[hidden])
+    mesh = ax.pcolormesh(xs, ys, values, cmap=cmap, vmin=0, vmax=1, shading="auto")
     # Contours interpolate between grid points; each ice band gets its own rows, so none crosses a band.
     cx, cy, spread = xs, ys, (lambda v: v)
     if ice == "binary" and x_axis == "ice":
@@ -498,28 +514,33 @@ def plot_region_slice(model, x_axis: str, y_axis: str, fixed: dict, *, eta: floa
         cy, spread = _band_edges(ys), (lambda v: np.repeat(v, 2, axis=0))
     # A share is a mean of booleans: exactly 1.0 where every hidden setting attains, so outline just below 1.
     level = 1 - 1e-9 if hidden == "share" else eta
-    ax.contourf(cx, cy, spread(values), levels=[level, 1.01], colors="none", hatches=["//"])
+    ax.contourf(cx, cy, spread(values), levels=[level, 1.01], colors=[REGION_FILL], alpha=0.55)
     if values.min() < level < values.max():
         ax.contour(cx, cy, spread(values), levels=[level], colors="black", linewidths=1.6)
     if hidden == "fixed":
         _, _, points = _grid(x_axis, y_axis, fixed, resolution, None, ice)
         confident = _ask(model, points, ice, "prob_above", eta=eta).reshape(len(ys), len(xs))
         if confident.min() < confidence < confident.max():
-            ax.contour(cx, cy, spread(confident), levels=[confidence], colors="white", linewidths=1.2,
+            ax.contour(cx, cy, spread(confident), levels=[confidence], colors="#444444", linewidths=1.2,
                        linestyles="--")
     elif hidden == "share" and values.min() < 0.5 < values.max():
-        ax.contour(cx, cy, spread(values), levels=[0.5], colors="white", linewidths=1.4, linestyles=":")
+        ax.contour(cx, cy, spread(values), levels=[0.5], colors="#444444", linewidths=1.4, linestyles=":")
     if trials is not None and len(trials):
         ok = trials["success"].to_numpy(bool)
-        ax.scatter(trials.loc[ok, x_axis], trials.loc[ok, y_axis], s=9, c=SUCCESS_COLOUR, edgecolors="none")
-        ax.scatter(trials.loc[~ok, x_axis], trials.loc[~ok, y_axis], s=14, c=FAILURE_COLOUR, marker="x", lw=0.8)
+        ax.scatter(trials.loc[ok, x_axis], trials.loc[ok, y_axis], s=16, c=SUCCESS_COLOUR, edgecolors=SUCCESS_EDGE,
+                   linewidths=0.6, zorder=3)
+        ax.scatter(trials.loc[~ok, x_axis], trials.loc[~ok, y_axis], s=22, c=FAILURE_COLOUR, marker="x", lw=1.1,
+                   zorder=3)
     _dress_axis(ax, "x", x_axis, xs, ice)
     _dress_axis(ax, "y", y_axis, ys, ice)
     title = title or f"{AXIS_LABELS[y_axis]} vs {AXIS_LABELS[x_axis]}"
     if hidden != "fixed":
         names = ", ".join(AXIS_LABELS[a].split(" (")[0] for a in _free_axes(x_axis, y_axis, fixed))
         title = f"{title}\n{_TITLE_PREFIX[hidden]} {names}"
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=_FONT["title"])
+    ax.xaxis.label.set_size(_FONT["label"])
+    ax.yaxis.label.set_size(_FONT["label"])
+    ax.tick_params(labelsize=_FONT["tick"])
     if colorbar:
         ax.figure.colorbar(mesh, ax=ax, label=_colour_label(hidden, eta))
     return ax
@@ -541,7 +562,7 @@ def _trials_on_panel(trials, x_axis, y_axis, fixed, kikd_trials=None):
 def plot_paper_panels(model, trials=None, *, kikd_trials=None, eta: float = 0.8, confidence: float = 0.95,
                       resolution: int = 50, hidden: str = "fixed", n_hidden: int = 64, seed: int = 0,
                       ice: str = "binary"):
-    """The paper's six region panels (:data:`PAPER_PANELS`) in a 2×3 figure.
+    """The paper's six region panels (:data:`PAPER_PANELS`), two a row (3×2) at the page's width.
 
     ``hidden="fixed"`` holds the axes not shown at the panels' values;
     ``"share"`` and ``"max"`` keep the values each title names and range over
@@ -561,7 +582,8 @@ def plot_paper_panels(model, trials=None, *, kikd_trials=None, eta: float = 0.8,
 
     hidden = _check_hidden(hidden)
     ice = _check_ice(ice)
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7.4), constrained_layout=True)
+    # Two panels a row at the page's width (about 7 in): the fonts are read at their size.
+    fig, axes = plt.subplots(3, 2, figsize=(7.4, 10.6), constrained_layout=True)
     for ax, (title, x_axis, y_axis, fixed) in zip(axes.ravel(), PAPER_PANELS):
         if hidden != "fixed":
             fixed = {a: v for a, v in fixed.items() if a not in PAPER_WORKED_GAINS}
@@ -569,5 +591,6 @@ def plot_paper_panels(model, trials=None, *, kikd_trials=None, eta: float = 0.8,
         plot_region_slice(model, x_axis, y_axis, fixed, eta=eta, confidence=confidence, trials=shown,
                           resolution=resolution, ax=ax, title=title, hidden=hidden, n_hidden=n_hidden, seed=seed,
                           ice=ice)
-    fig.colorbar(axes[0, 0].collections[0], ax=axes, shrink=0.8, label=_colour_label(hidden, eta))
+    bar = fig.colorbar(axes[0, 0].collections[0], ax=axes, shrink=0.6, label=_colour_label(hidden, eta))
+    bar.ax.yaxis.label.set_size(_FONT["label"])
     return fig

@@ -188,7 +188,7 @@ def test_a_probability_axis_of_ice_draws_the_mixture_of_the_two_bands():
     np.testing.assert_array_equal(q, np.linspace(0, 1, 11))
     np.testing.assert_allclose(mixed, (1 - q[:, None]) * bands[0] + q[:, None] * bands[1], rtol=1e-12)
     ax = plots.plot_region_slice(model, "angle_deg", "ice", fixed, resolution=11, ice="probability")
-    assert ax.get_ylabel() == "P[ice]" and ax.get_ylim() == (0.0, 1.0)
+    assert ax.get_ylabel() == "P[ice]" and ax.get_ylim() == pytest.approx((-0.04, 1.04))
     plt.close(ax.figure)
     for hidden in ("share", "max"):  # ranging over the hidden gains, each setting's p̂ is mixed
         _, _, b = plots.region_map(model, "angle_deg", "ice", {"kp": 0.5}, hidden=hidden, resolution=5, n_hidden=4)

@@ -10,14 +10,29 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..effects import EFFECTS
 from ..plots import OKABE_ITO
 from .detect import ANGLE_EDGES, KP_EDGES
 
 __all__ = ["plot_discrepancy_cells", "plot_likelihood_profiles", "plot_power_curve", "plot_model_scores"]
 
 _SIGNIFICANT = 0.05
+_PAGE_WIDTH_IN = 7.4  # the book's text width: figures drawn at it are read at their font sizes
 _MODEL_COLOURS = {"nominal": OKABE_ITO["black"], "extended": OKABE_ITO["blue"], "correction": OKABE_ITO["orange"],
                   "measured_only": OKABE_ITO["purple"]}
+
+
+def _panel_grid(n: int, **kw):
+    """n panels, at most three a row, at the page's width; the unused cells of the last row removed."""
+    import matplotlib.pyplot as plt
+
+    ncols = min(n, 3)
+    nrows = -(-n // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(_PAGE_WIDTH_IN, 2.5 * nrows + 0.4), squeeze=False,
+                             constrained_layout=True, **kw)
+    for ax in grid.ravel()[n:]:
+        fig.delaxes(ax)
+    return list(grid.ravel()[:n])
 
 
 def plot_discrepancy_cells(cells: pd.DataFrame, axes=None):
@@ -31,7 +46,7 @@ def plot_discrepancy_cells(cells: pd.DataFrame, axes=None):
     from matplotlib.patches import Rectangle
 
     if axes is None:
-        _, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True, constrained_layout=True)
+        _, axes = plt.subplots(1, 2, figsize=(_PAGE_WIDTH_IN, 3.4), sharey=True, constrained_layout=True)
     angle_labels = [f"{a:g}–{b:g}" for a, b in zip(ANGLE_EDGES[:-1], ANGLE_EDGES[1:])]
     kp_labels = [f"{a:g}–{b:g}" for a, b in zip(KP_EDGES[:-1], KP_EDGES[1:])]
     image = None
@@ -41,8 +56,8 @@ def plot_discrepancy_cells(cells: pd.DataFrame, axes=None):
         for row in own.itertuples():
             i, j = kp_labels.index(row.kp), angle_labels.index(row.angle_deg)
             grid[i, j] = row.measured_rate - row.simulated_rate
-            ax.text(j, i, f"{row.measured_rate:.2f} / {row.simulated_rate:.2f}\n(n = {row.n})", ha="center",
-                    va="center", fontsize=9)
+            ax.text(j, i, f"{row.measured_rate:.2f} / {row.simulated_rate:.2f}\nn = {row.n}", ha="center",
+                    va="center", fontsize=8.5)
             if row.p_value < _SIGNIFICANT:
                 ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, lw=3, ec=OKABE_ITO["black"]))
         image = ax.imshow(grid, cmap="PuOr", vmin=-1, vmax=1, origin="lower", aspect="auto")
@@ -65,8 +80,7 @@ def plot_likelihood_profiles(profiles: pd.DataFrame, candidates: pd.DataFrame, a
 
     effects = list(candidates["effect"])
     if axes is None:
-        _, axes = plt.subplots(1, len(effects), figsize=(3.1 * len(effects), 3.0), sharey=True,
-                               constrained_layout=True)
+        axes = _panel_grid(len(effects), sharey=True)
     best = candidates["log_bf"].idxmax()
     for ax, row in zip(axes, candidates.itertuples()):
         own = profiles[profiles["effect"] == row.effect]
@@ -76,8 +90,9 @@ def plot_likelihood_profiles(profiles: pd.DataFrame, candidates: pd.DataFrame, a
         ax.axhline(0, color="0.6", lw=0.8)
         ax.plot([row.phi], [row.loglik_gain], "o", color=OKABE_ITO["vermillion"])
         ax.set_title(row.effect + (" (best)" if row.Index == best else ""), fontsize=10)
-        ax.set_xlabel("φ")
-    axes[0].set_ylabel("ℓ(φ) − ℓ(nominal), nats")
+        ax.set_xlabel(f"φ ({EFFECTS[row.effect].parameter})" if row.effect in EFFECTS else "φ", fontsize=8.5)
+    for ax in axes[::3]:
+        ax.set_ylabel("ℓ(φ) − ℓ(nominal), nats")
     return axes
 
 
@@ -91,9 +106,7 @@ def plot_power_curve(curve: pd.DataFrame, level: float = 0.9, bands: dict | None
 
     effects = list(dict.fromkeys(curve["effect"]))
     if axes is None:
-        _, axes = plt.subplots(1, len(effects), figsize=(3.2 * len(effects), 3.0), sharey=True,
-                               constrained_layout=True, squeeze=False)
-        axes = axes[0]
+        axes = _panel_grid(len(effects), sharey=True)
     ns = sorted(curve["n_trials"].unique())
     colours = [OKABE_ITO[c] for c in ("sky", "blue", "purple", "vermillion", "black")]
     for ax, effect in zip(axes, effects):
@@ -108,7 +121,8 @@ def plot_power_curve(curve: pd.DataFrame, level: float = 0.9, bands: dict | None
         ax.set_ylim(-0.03, 1.03)
         ax.set_title(effect, fontsize=10)
         ax.set_xlabel("φ")
-    axes[0].set_ylabel("P(named correctly)")
+    for ax in axes[::3]:
+        ax.set_ylabel("P(named correctly)")
     axes[-1].legend(fontsize=8, loc="lower right")
     return axes
 
