@@ -31,10 +31,15 @@ def _ice_control(value, ice):
     return w.ToggleButtons(options=[("no ice", 0), ("ice", 1)], value=int(value), description="ice")
 
 
+#: The slice's PNG: drawn at this size (in) and density, shown at the size in CSS pixels, so it stays sharp.
+FIGSIZE_IN, DPI, SHOWN_WIDTH_PX = (5.4, 4.2), 150, 540
+
+
 def _slider(axis, value, space):
     lo, hi = space[axis]
     step = (hi - lo) / 200
-    fmt = ".4f" if hi <= 0.05 else ".2f"
+    # scientific, like the title's 1e-05 ("0.0000" hid the paper's Ki = 1e-5)
+    fmt = ".2e" if hi <= 0.05 else ".2f"
     return w.FloatSlider(value=value, min=lo, max=hi, step=step, description=axis, readout_format=fmt,
                          continuous_update=False)
 
@@ -82,11 +87,12 @@ class RegionSlicer(w.VBox):
                          for a in AXES}
         self._eta = w.FloatSlider(value=eta, min=0.5, max=0.95, step=0.05, description="η",
                                   continuous_update=False)
-        self._image = w.Image(format="png")
+        self._image = w.Image(format="png", width=str(SHOWN_WIDTH_PX))
+        self._message = w.HTML()
         self._hidden_box = w.VBox()
         for control in (self._x, self._y, self._eta, *self._sliders.values()):
             control.observe(self._redraw, names="value")
-        super().__init__([w.HBox([self._x, self._y, self._eta]), self._hidden_box, self._image])
+        super().__init__([w.HBox([self._x, self._y, self._eta]), self._message, self._hidden_box, self._image])
         self._redraw()
 
     def state(self) -> dict:
@@ -101,7 +107,7 @@ class RegionSlicer(w.VBox):
         from .plots import plot_region_slice
 
         s = self.state()
-        fig, ax = plt.subplots(figsize=(5.4, 4.2))
+        fig, ax = plt.subplots(figsize=FIGSIZE_IN)
         trials = self._trials
         if trials is not None and "ice" in s["fixed"]:  # the trials of the likelier ice state
             trials = trials[trials["ice"] == int(s["fixed"]["ice"] >= 0.5)]
@@ -115,13 +121,16 @@ class RegionSlicer(w.VBox):
     def _redraw(self, *_):
         import matplotlib.pyplot as plt
 
-        if self._x.value == self._y.value:
-            return  # wait until the user picks a second, different axis
+        if self._x.value == self._y.value:  # keep the last slice, and say why it does not change
+            self._message.value = (f"<b>x and y are both {self._x.value}</b>: a slice needs two different axes; "
+                                   "pick another one for x or y (the figure below is the last valid slice).")
+            return
+        self._message.value = ""
         self._hidden_box.children = [s for a, s in self._sliders.items()
                                      if a not in (self._x.value, self._y.value)]
         fig = self.figure()
         buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=100)
+        fig.savefig(buffer, format="png", dpi=DPI)
         plt.close(fig)
         # An Image widget (not an Output capturing display calls) keeps redraws to one state
         # update; the same PNG is the static view in _repr_mimebundle_.

@@ -77,3 +77,23 @@ def test_with_the_probability_option_the_ice_control_is_a_p_ice_slider_and_the_s
     assert model.ice == {0.0, 1.0}
     with pytest.raises(ValueError, match="ice must be 'binary' or 'probability'; got 'soft'"):
         RegionSlicer(model, ice="soft")
+
+
+def test_choosing_the_same_axis_twice_says_why_nothing_redraws():
+    slicer = RegionSlicer(LogisticModel(), x_axis="angle_deg", y_axis="kp", resolution=10)
+    png = slicer._png
+    slicer._y.value = "angle_deg"
+    assert "two different axes" in slicer._message.value and slicer._png == png
+    slicer._y.value = "ice"
+    assert slicer._message.value == "" and slicer._png != png
+
+
+def test_small_gains_read_out_as_numbers_and_the_png_is_drawn_denser_than_shown():
+    import struct
+
+    from attainment_lite import widgets
+
+    slicer = RegionSlicer(LogisticModel(), resolution=10)
+    assert slicer._sliders["ki"].readout_format == ".2e" and slicer._sliders["kp"].readout_format == ".2f"
+    width = struct.unpack(">I", slicer._png[16:20])[0]  # the PNG header's width
+    assert width >= 1.4 * widgets.SHOWN_WIDTH_PX and slicer._image.width == str(widgets.SHOWN_WIDTH_PX)
