@@ -5,6 +5,7 @@
 - :mod:`~attainment_lite.booktools.claims`: the numbers a chapter states, glued into
   its prose and checked by its test;
 - :mod:`~attainment_lite.booktools.diagrams`: the book map drawn in the intro;
+- :mod:`~attainment_lite.booktools.tables`: numbers in tables as a reader reads them;
 - :mod:`~attainment_lite.booktools.sphinx_ext`: a Sphinx extension for the HTML build.
 
 The science modules never import this package; it imports them.
