@@ -2,7 +2,7 @@ import pytest
 
 from attainment_lite import booktools
 
-from conftest import ROOT
+from conftest import CHAPTERS, ROOT
 
 
 def _write(path, text):
@@ -43,3 +43,17 @@ def test_ci_parameters_override_the_parameters_cell(tmp_path):
     nb = booktools.execute_chapter(chapter, tmp_path / "out.ipynb")
     assert booktools.ci_parameters(booktools.read_chapter(chapter)) == {"n": 3}
     assert nb.cells[-1].outputs == []
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=[c.stem for c in CHAPTERS])
+def test_bookkeeping_calls_stay_out_of_the_readers_way(chapter):
+    """claim(...) and glue(...) are bookkeeping: in a removed cell or one whose input is folded away."""
+    import re
+
+    text = chapter.read_text()
+    for cell in re.findall(r"```\{code-cell\}[^\n]*\n(.*?)```", text, re.S):
+        tags = re.search(r"tags: \[(.*?)\]", cell)
+        folded = tags and any(t.strip() in ("remove-cell", "remove-input", "hide-input", "hide-cell")
+                              for t in tags.group(1).split(","))
+        if not folded:
+            assert not re.search(r"^\s*(claim|glue)\(", cell, re.M), f"{chapter.name}: a visible cell records\n{cell}"
