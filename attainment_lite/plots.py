@@ -127,7 +127,7 @@ def plot_trajectories(trajectories: dict, results: dict, travel_m: float, half_w
     ``trajectories`` maps a label to a trial's trajectory table and ``results`` the
     same label to its :class:`~attainment_lite.trial.TrialResult`.
     """
-    axes = _axes(ax, 2, figsize=(10, 3.6))
+    axes = _axes(ax, 2, figsize=(7.4, 3.2), constrained_layout=True)
     colours = list(OKABE_ITO.values())
     for (label, traj), colour in zip(trajectories.items(), colours):
         res = results[label]
