@@ -98,6 +98,7 @@ from .validation import check_positive_int, check_probability, check_real
 __all__ = [
     "LAPLACE_MAX_N",
     "EXACT_MAX_N",
+    "LENGTHSCALE_BOUNDS",
     "GAUSSIAN_MAX_N",
     "PerformanceModel",
     "LatentMean",
@@ -128,10 +129,11 @@ _VARIATIONAL_MAX_ITER = 200
 _ELBO_WINDOW = 10
 _ELBO_TOL = 1e-3
 
-# Bounds of the Laplace path's hyper-parameters, on the [0, 1]-scaled inputs: a
-# length-scale of 50 spans the design range fifty times over (the feature is
-# irrelevant); one of 0.02 resolves a fiftieth of it.
-_LOG_LS_BOUNDS = (math.log(0.02), math.log(50.0))
+#: Bounds of the Laplace path's length-scales, in units of each axis's design range: a
+#: length-scale of 50 spans the range fifty times over (p̂ is flat along the axis: the
+#: feature does not matter); one of 0.02 resolves a fiftieth of it.
+LENGTHSCALE_BOUNDS = (0.02, 50.0)
+_LOG_LS_BOUNDS = tuple(math.log(b) for b in LENGTHSCALE_BOUNDS)
 _LOG_OS_BOUNDS = (math.log(0.05), math.log(400.0))
 
 
