@@ -12,7 +12,8 @@ import numpy as np
 
 from .validation import check_positive_int
 
-__all__ = ["check_outcomes", "log_loss", "brier_score", "reliability_table", "expected_calibration_error"]
+__all__ = ["check_outcomes", "log_loss", "brier_score", "log_loss_difference", "reliability_table",
+           "expected_calibration_error"]
 
 _P_CLIP = 1e-12  # probabilities are clipped this far from 0 and 1 in log-loss
 
@@ -63,6 +64,28 @@ def brier_score(y, p) -> float:
     """Mean squared difference between outcome (0/1) and success probability."""
     ya, pa = _yp(y, p)
     return float(np.mean((pa - ya) ** 2))
+
+
+def log_loss_difference(y, p_reference, p_model, *, n_boot: int = 2000, seed: int = 0, level: float = 0.95) -> dict:
+    """How much lower the model's log-loss is than the reference's, with a paired bootstrap interval.
+
+    Returns ``difference`` (reference − model, nats per trial: > 0, the model predicts
+    better), ``low`` and ``high`` (the percentile interval at ``level``, resampling trials
+    with both models' losses kept together) and ``n`` (trials).
+    """
+    from .validation import check_probability, check_seed
+
+    check_positive_int(n_boot, "n_boot")
+    level = check_probability(level, "level")
+    ya, pr = _yp(y, p_reference)
+    _, pm = _yp(y, p_model)
+    loss = lambda p: -(ya * np.log(np.clip(p, _P_CLIP, 1)) + (1 - ya) * np.log(np.clip(1 - p, _P_CLIP, 1)))  # noqa: E731
+    diff = loss(pr) - loss(pm)
+    idx = np.random.default_rng(check_seed(seed)).integers(0, len(diff), size=(n_boot, len(diff)))
+    boot = diff[idx].mean(axis=1)
+    tail = (1 - level) / 2
+    return {"difference": float(diff.mean()), "low": float(np.quantile(boot, tail)),
+            "high": float(np.quantile(boot, 1 - tail)), "n": int(len(diff))}
 
 
 def reliability_table(y, p, n_bins: int = 10):

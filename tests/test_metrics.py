@@ -35,3 +35,21 @@ def test_outcome_check_names_the_bad_row(y, match):
 def test_probabilities_outside_the_unit_interval_are_refused():
     with pytest.raises(ValueError, match="probabilities in \\[0, 1\\]"):
         metrics.brier_score([1, 0], [0.5, 1.2])
+
+
+def test_the_log_loss_difference_is_the_two_log_losses_apart_with_an_interval_around_it():
+    import numpy as np
+
+    from attainment_lite import metrics
+
+    rng = np.random.default_rng(0)
+    p_true = rng.uniform(0.05, 0.95, 2000)
+    y = rng.random(2000) < p_true
+    half = np.full(2000, 0.5)
+    d = metrics.log_loss_difference(y, half, p_true, n_boot=500, seed=1)
+    assert d["difference"] == pytest.approx(metrics.log_loss(y, half) - metrics.log_loss(y, p_true))
+    assert 0 < d["low"] < d["difference"] < d["high"] and d["n"] == 2000
+    same = metrics.log_loss_difference(y, p_true, p_true, n_boot=100)
+    assert same["difference"] == same["low"] == same["high"] == 0.0
+    with pytest.raises(ValueError, match="level"):
+        metrics.log_loss_difference(y, half, p_true, level=1.0)
