@@ -50,6 +50,26 @@ class _QuietHandler(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+#: What a reader must not meet on a page: library noise, a traceback, NaN in a table, a figure shrunk
+#: below half its drawn width (its fonts then read at under half their size).
+_READER_CHECKS = """() => {
+  const problems = [];
+  const text = document.body.innerText;
+  if (text.includes("pybullet build time")) problems.push("PyBullet's build banner is on the page");
+  if (text.includes("Traceback (most recent call last)")) problems.push("a traceback is on the page");
+  for (const td of document.querySelectorAll("table td")) {
+    if (/^\\s*[+-]?nan\\s*$/i.test(td.innerText)) { problems.push("a table cell reads " + td.innerText.trim()); break; }
+  }
+  for (const img of document.querySelectorAll(".cell_output img")) {
+    const shown = img.getBoundingClientRect().width;
+    if (img.naturalWidth > 0 && shown > 0 && shown < 0.5 * img.naturalWidth) {
+      problems.push(`a figure is shown at ${Math.round(shown)} of its ${img.naturalWidth} px`);
+    }
+  }
+  return problems;
+}"""
+
+
 @pytest.mark.book
 def test_every_page_loads_in_chromium_without_errors(built_book, served):
     from playwright.sync_api import sync_playwright
@@ -74,6 +94,7 @@ def test_every_page_loads_in_chromium_without_errors(built_book, served):
                 "img", "imgs => imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)"
             )
             errors += [f"image did not load: {src}" for src in broken]
+            errors += page.evaluate(_READER_CHECKS)
             page.screenshot(path=str(SCREENSHOTS / (rel.as_posix().replace("/", "__") + ".png")), full_page=True)
             page.close()
             problems += [f"{rel}: {e}" for e in errors]
