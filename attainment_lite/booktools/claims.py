@@ -63,7 +63,8 @@ def claim(name: str, value, expect: str, *, display: bool = False):
         raise ValueError(f"claim {name!r} has a non-finite value {value!r}")
     parse_expectation(expect)  # fail early on a malformed expectation
     # Plain Python numbers glue as a literal repr (numpy's would read 'np.float64(...)').
-    plain = int(value) if isinstance(value, numbers.Integral) else number
+    # A whole number reads as one ("4 of 4 bins", not "4.0 of 4.0"); a format in the prose still applies.
+    plain = int(value) if isinstance(value, numbers.Integral) or number.is_integer() else number
     glue(name, plain, display=display)
     glue(name + EXPECT_SUFFIX, expect, display=False)
     return value
