@@ -64,6 +64,8 @@ def run() -> dict:
         "diagnose_s": float(np.median(diagnose_s)), "diagnose_s_max": float(np.max(diagnose_s)),
         "emulator_fit_s": emulator_s, "quick": QUICK,
         "confusion": dict(sorted(confusion.items())),
+        # each case, so that where the extension does not win can be read (by effect and size)
+        "cases": [{k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()} for r in rows],
     }
 
 
