@@ -53,11 +53,15 @@ def _yp(y, p):
     return ya, pa
 
 
+def _trial_log_losses(ya: np.ndarray, pa: np.ndarray) -> np.ndarray:
+    """Each trial's negative log-likelihood (nats), p clipped :data:`_P_CLIP` from 0 and 1."""
+    pa = np.clip(pa, _P_CLIP, 1 - _P_CLIP)
+    return -(ya * np.log(pa) + (1 - ya) * np.log1p(-pa))
+
+
 def log_loss(y, p) -> float:
     """Mean negative log-likelihood (nats) of outcomes y under success probabilities p."""
-    ya, pa = _yp(y, p)
-    pa = np.clip(pa, _P_CLIP, 1 - _P_CLIP)
-    return float(-np.mean(ya * np.log(pa) + (1 - ya) * np.log1p(-pa)))
+    return float(np.mean(_trial_log_losses(*_yp(y, p))))
 
 
 def brier_score(y, p) -> float:
@@ -79,8 +83,7 @@ def log_loss_difference(y, p_reference, p_model, *, n_boot: int = 2000, seed: in
     level = check_probability(level, "level")
     ya, pr = _yp(y, p_reference)
     _, pm = _yp(y, p_model)
-    loss = lambda p: -(ya * np.log(np.clip(p, _P_CLIP, 1)) + (1 - ya) * np.log(np.clip(1 - p, _P_CLIP, 1)))  # noqa: E731
-    diff = loss(pr) - loss(pm)
+    diff = _trial_log_losses(ya, pr) - _trial_log_losses(ya, pm)
     idx = np.random.default_rng(check_seed(seed)).integers(0, len(diff), size=(n_boot, len(diff)))
     boot = diff[idx].mean(axis=1)
     tail = (1 - level) / 2
