@@ -57,3 +57,51 @@ def test_bookkeeping_calls_stay_out_of_the_readers_way(chapter):
                               for t in tags.group(1).split(","))
         if not folded:
             assert not re.search(r"^\s*(claim|glue)\(", cell, re.M), f"{chapter.name}: a visible cell records\n{cell}"
+
+
+# ------------------------------------------------------------------ book map
+
+
+def _book_map_geometry(present):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+
+    from attainment_lite.booktools.diagrams import draw_book_map
+
+    ax = draw_book_map(present)
+    fig = ax.figure
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    texts = [(t.get_gid(), t.get_text(), t.get_window_extent(renderer)) for t in ax.texts]
+    boxes = [p.get_window_extent(renderer) for p in ax.patches if isinstance(p, FancyBboxPatch)]
+    arrows = [p.get_path().transformed(p.get_transform()) for p in ax.patches if isinstance(p, FancyArrowPatch)]
+    figure_box = fig.bbox
+    plt.close(fig)
+    return texts, boxes, arrows, figure_box
+
+
+@pytest.mark.parametrize("present", [{"simulation", "features", "regions", "measured"},
+                                     {"simulation", "features", "regions", "measured", "fixes", "mapping"}])
+def test_book_map_text_overlaps_nothing_and_stays_in_its_place(present):
+    """The book map's labels: inside the figure, box text inside its box, flow labels clear of boxes,
+    of each other and of every arrow (the old map's labels sat on crossing arrows)."""
+    texts, boxes, arrows, figure_box = _book_map_geometry(present)
+    problems = []
+    for gid, text, bb in texts:
+        if not (figure_box.x0 <= bb.x0 and bb.x1 <= figure_box.x1 and figure_box.y0 <= bb.y0 and bb.y1 <= figure_box.y1):
+            problems.append(f"{text!r} leaves the figure")
+        if gid in ("title", "detail") and not any(b.x0 <= bb.x0 and bb.x1 <= b.x1 and b.y0 <= bb.y0 and bb.y1 <= b.y1
+                                                   for b in boxes):
+            problems.append(f"{text!r} overflows its box")
+    labels = [(text, bb) for gid, text, bb in texts if gid == "flow"]
+    for i, (text, bb) in enumerate(labels):
+        if any(bb.overlaps(b) for b in boxes):
+            problems.append(f"flow label {text!r} overlaps a box")
+        problems += [f"flow labels {text!r} and {other!r} overlap" for other, ob in labels[i + 1:] if bb.overlaps(ob)]
+        crossing = sum(bool(bb.count_contains(path.interpolated(50).vertices)) for path in arrows)
+        if crossing:
+            problems.append(f"flow label {text!r} lies on {crossing} arrow(s)")
+    assert not problems, "\n".join(problems)
