@@ -35,6 +35,25 @@ def test_book_builds_to_html_with_every_chapter(built_book):
         assert page.is_file(), f"no page for {chapter}"
 
 
+@pytest.mark.book
+def test_each_chapter_page_offers_a_plain_notebook_for_download(built_book):
+    """A reader downloads the chapter as an .ipynb that opens in plain Jupyter (no jupytext), outputs included."""
+    import re
+
+    import nbformat
+
+    for chapter in CHAPTERS:
+        rel = chapter.relative_to(ROOT).with_suffix(".html")
+        html = (built_book / rel).read_text()
+        links = re.findall(r'<a href="([^"]+\.ipynb)"[^>]*class="[^"]*btn-download', html)
+        assert links, f"{rel}: no .ipynb in the page's download menu"
+        notebook = nbformat.read(str((built_book / rel).parent / links[0]), as_version=4)
+        nbformat.validate(notebook)
+        assert notebook.metadata["kernelspec"]["name"] == "python3", f"{rel}: the notebook names no python3 kernel"
+        code = [c for c in notebook.cells if c.cell_type == "code"]
+        assert code and any(c.get("outputs") for c in code), f"{rel}: the notebook has no executed code cells"
+
+
 @pytest.fixture(scope="module")
 def served(built_book):
     handler = functools.partial(_QuietHandler, directory=str(built_book))

@@ -105,3 +105,34 @@ def test_book_map_text_overlaps_nothing_and_stays_in_its_place(present):
         if crossing:
             problems.append(f"flow label {text!r} lies on {crossing} arrow(s)")
     assert not problems, "\n".join(problems)
+
+
+# ------------------------------------------------------------------ notebook download
+
+
+def _hook_context(sourcename):
+    return {"sourcename": sourcename}
+
+
+def test_markdown_chapter_offers_its_executed_notebook_for_download(tmp_path):
+    from types import SimpleNamespace
+
+    import nbformat
+
+    from attainment_lite.booktools.sphinx_ext import _offer_executed_notebook
+
+    outdir = tmp_path / "_build" / "html"
+    executed = tmp_path / "_build" / "jupyter_execute" / "book" / "regions.ipynb"
+    executed.parent.mkdir(parents=True)
+    nbformat.write(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("1 + 1")]), str(executed))
+    app = SimpleNamespace(outdir=str(outdir))
+    context = _hook_context("book/regions.md.txt")
+    _offer_executed_notebook(app, "book/regions", "page.html", context, None)
+    assert context["ipynb_source"] == "book/regions.ipynb"
+    copied = nbformat.read(str(outdir / "_sources" / "book" / "regions.ipynb"), as_version=4)
+    assert copied.cells[0].source == "1 + 1"
+    # a page without an executed notebook, and a page built from an .ipynb, are left alone
+    for source, page in (("book/plain.md.txt", "book/plain"), ("book/regions.ipynb", "book/regions")):
+        context = _hook_context(source)
+        _offer_executed_notebook(app, page, "page.html", context, None)
+        assert "ipynb_source" not in context
