@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, replace
 from .trial import TrialConfig, TrialResult, run_trial
 from .world import WorldConfig
 
-__all__ = ["Effect", "EFFECTS", "Twin", "effect_names", "in_box"]
+__all__ = ["Effect", "EFFECTS", "Twin", "effect_names", "nominal_value", "in_box"]
 
 #: Where a rear, raised payload sits in the chassis frame (x forward, y left, z up), m:
 #: a box of batteries or a manipulator bolted on the Husky's rear top plate.
@@ -84,7 +84,7 @@ class Effect:
     signature: str
     region: tuple = ()
 
-    def in_region(self, trials) -> "np.ndarray":
+    def in_region(self, trials):
         """Boolean mask of the rows of a trials table inside the signature's region."""
         import numpy as np
 
@@ -206,3 +206,11 @@ class Twin:
         if not self.effects:
             return "nominal (no effects)"
         return ", ".join(f"{name} = {value:g}" for name, value in self.effects.items())
+
+
+def nominal_value(effect: str) -> float:
+    """φ of the nominal simulator for ``effect`` (the default world and trial configuration)."""
+    if effect not in EFFECTS:
+        raise ValueError(f"effect must be one of the catalogue's {effect_names()}; got {effect!r}")
+    world, config, _ = Twin().resolved(0.0)
+    return float(EFFECTS[effect].nominal(world, config))

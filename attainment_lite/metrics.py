@@ -12,7 +12,7 @@ import numpy as np
 
 from .validation import check_positive_int
 
-__all__ = ["check_outcomes", "log_loss", "brier_score", "log_loss_difference", "reliability_table",
+__all__ = ["check_outcomes", "trial_log_losses", "log_loss", "wilson_interval", "brier_score", "log_loss_difference", "reliability_table",
            "expected_calibration_error"]
 
 _P_CLIP = 1e-12  # probabilities are clipped this far from 0 and 1 in log-loss
@@ -53,15 +53,29 @@ def _yp(y, p):
     return ya, pa
 
 
-def _trial_log_losses(ya: np.ndarray, pa: np.ndarray) -> np.ndarray:
+def trial_log_losses(ya: np.ndarray, pa: np.ndarray) -> np.ndarray:
     """Each trial's negative log-likelihood (nats), p clipped :data:`_P_CLIP` from 0 and 1."""
     pa = np.clip(pa, _P_CLIP, 1 - _P_CLIP)
     return -(ya * np.log(pa) + (1 - ya) * np.log1p(-pa))
 
 
+def wilson_interval(k, n, z: float = 1.96):
+    """Wilson score interval (low, high) of a success rate k / n, elementwise; NaN where n = 0.
+
+    Unlike the normal approximation it stays inside [0, 1] and is honest at 0/n and n/n
+    (3 successes of 3 give (0.44, 1.0) at 95 %).
+    """
+    k, n = np.asarray(k, float), np.asarray(n, float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
 def log_loss(y, p) -> float:
     """Mean negative log-likelihood (nats) of outcomes y under success probabilities p."""
-    return float(np.mean(_trial_log_losses(*_yp(y, p))))
+    return float(np.mean(trial_log_losses(*_yp(y, p))))
 
 
 def brier_score(y, p) -> float:
@@ -83,7 +97,7 @@ def log_loss_difference(y, p_reference, p_model, *, n_boot: int = 2000, seed: in
     level = check_probability(level, "level")
     ya, pr = _yp(y, p_reference)
     _, pm = _yp(y, p_model)
-    diff = _trial_log_losses(ya, pr) - _trial_log_losses(ya, pm)
+    diff = trial_log_losses(ya, pr) - trial_log_losses(ya, pm)
     idx = np.random.default_rng(check_seed(seed)).integers(0, len(diff), size=(n_boot, len(diff)))
     boot = diff[idx].mean(axis=1)
     tail = (1 - level) / 2

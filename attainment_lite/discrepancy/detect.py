@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from ..metrics import wilson_interval
 from ..space import AXES
 from .emulator import profile_matrices
 from .likelihood import log_likelihood, profile_log_likelihoods
@@ -42,14 +43,6 @@ class DetectionResult(dict):
     __getattr__ = dict.__getitem__
 
 
-def _wilson(k: np.ndarray, n: np.ndarray, z: float = 1.96):
-    with np.errstate(invalid="ignore", divide="ignore"):
-        p = k / n
-        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
-
-
 def discrepancy_cells(measured: pd.DataFrame, p0: np.ndarray) -> pd.DataFrame:
     """Measured against simulated success per cell of ice × angle × Kp, with intervals and p-values."""
     y = measured["success"].to_numpy(bool)
@@ -66,7 +59,7 @@ def discrepancy_cells(measured: pd.DataFrame, p0: np.ndarray) -> pd.DataFrame:
                 successes, expected = int(y[inside].sum()), float(p0[inside].sum())
                 var = float((p0[inside] * (1 - p0[inside])).sum())
                 z = (successes - expected) / np.sqrt(var + 0.25)  # +1/4: continuity, and no zero variance
-                lo, hi = _wilson(np.array([successes]), np.array([n]))
+                lo, hi = wilson_interval(np.array([successes]), np.array([n]))
                 rows.append({"ice": ice, "angle_deg": f"{ANGLE_EDGES[a]:g}–{ANGLE_EDGES[a + 1]:g}",
                              "kp": f"{KP_EDGES[k]:g}–{KP_EDGES[k + 1]:g}", "n": n,
                              "measured_rate": successes / n, "measured_low": float(lo[0]),

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from scipy import special
 
-from ..effects import EFFECTS, Twin
+from ..effects import EFFECTS, nominal_value
 from ..space import AXES
 
 __all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "profile_matrices"]
@@ -27,12 +27,6 @@ __all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "profile_matrices"]
 NOMINAL = "nominal"
 _P_FLOOR = 1e-6  # p̂ is kept this far from 0 and 1: the simulator's outcomes are never quite certain
 _FINE_POINTS = 81  # φ values a profile is evaluated at, beside the emulated ones
-
-
-def _nominal_value(effect: str) -> float:
-    twin = Twin()
-    world, config, _ = twin.resolved(0.0)
-    return float(EFFECTS[effect].nominal(world, config))
 
 
 class EffectEmulators:
@@ -63,7 +57,7 @@ class EffectEmulators:
         missing = [c for c in ("effect", "effect_value", "success", *AXES) if c not in runs.columns]
         if missing:
             raise ValueError(f"emulator runs lack column(s) {missing}; expected the 'emulators' data set")
-        self.nominal_values_ = {e: _nominal_value(e) for e in EFFECTS}
+        self.nominal_values_ = {e: nominal_value(e) for e in EFFECTS}
         nominal = runs[runs["effect"] == NOMINAL]
         if nominal.empty:
             raise ValueError("emulator runs have no nominal run (effect == 'nominal')")

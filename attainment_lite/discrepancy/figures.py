@@ -76,8 +76,6 @@ def plot_likelihood_profiles(profiles: pd.DataFrame, candidates: pd.DataFrame, a
     ``profiles`` as from :func:`~attainment_lite.discrepancy.likelihood.likelihood_profiles`;
     ``candidates`` the :func:`~attainment_lite.discrepancy.explain.fit_effects` table.
     """
-    import matplotlib.pyplot as plt
-
     effects = list(candidates["effect"])
     if axes is None:
         axes = _panel_grid(len(effects), sharey=True)
@@ -102,8 +100,6 @@ def plot_power_curve(curve: pd.DataFrame, level: float = 0.9, bands: dict | None
     ``bands``: per effect, the detectable bands (e.g. :data:`~attainment_lite.discrepancy.cases.DETECTABLE_BANDS`),
     shaded.
     """
-    import matplotlib.pyplot as plt
-
     effects = list(dict.fromkeys(curve["effect"]))
     if axes is None:
         axes = _panel_grid(len(effects), sharey=True)

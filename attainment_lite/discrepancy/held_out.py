@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..metrics import check_outcomes
+from ..metrics import check_outcomes, trial_log_losses
 from ..space import AXES
 from ..validation import check_positive_int, check_probability, check_seed
 
@@ -32,7 +32,6 @@ __all__ = ["MODELS", "split_measured", "score_models", "region_agreement", "gain
 
 #: The models :func:`gain` compares, in the order of its table.
 MODELS = ("nominal", "extended", "correction", "measured_only")
-_P_CLIP = 1e-6
 
 
 def split_measured(measured: pd.DataFrame, test_fraction: float = 1 / 3, seed: int = 0):
@@ -70,8 +69,8 @@ def score_models(models: dict, test: pd.DataFrame, *, reference: str = "nominal"
     idx = np.random.default_rng(check_seed(seed)).integers(0, len(y), size=(n_boot, len(y)))
     losses = {}
     for name, model in models.items():
-        p = np.clip(model.predict_success(X), _P_CLIP, 1 - _P_CLIP)
-        losses[name] = (np.where(y, -np.log(p), -np.log1p(-p)), (y - p) ** 2)
+        p = np.asarray(model.predict_success(X), float)
+        losses[name] = (trial_log_losses(y.astype(float), p), (y - p) ** 2)
     ref = losses[reference][0]
     rows = []
     for name, (ll, sq) in losses.items():

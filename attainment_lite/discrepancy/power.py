@@ -18,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..metrics import wilson_interval
 from ..space import AXES
 from ..validation import check_positive_int, check_real, check_seed
-from .detect import _wilson
 from .emulator import profile_matrices
 from .explain import explain
 
@@ -130,7 +130,7 @@ def power_curve(emulators, effect: str, phis, ns, *, n_rep: int = 20, seed: int 
         if bar is not None:
             bar.close()
 
-    low, high = _wilson(named.astype(float), np.full(named.shape, float(n_rep)))
+    low, high = wilson_interval(named.astype(float), np.full(named.shape, float(n_rep)))
     low, high = np.clip(low, 0.0, 1.0), np.clip(high, 0.0, 1.0)  # rounding puts 0 at -3e-17
     rows = [{"effect": effect, "phi": phi, "n_trials": n, "n_rep": n_rep,
              "p_named": named[i, j] / n_rep, "p_named_low": float(low[i, j]), "p_named_high": float(high[i, j]),

@@ -23,10 +23,10 @@ import numpy as np
 import pandas as pd
 
 from ..data import FAILURE_REASONS
-from ..effects import EFFECTS
+from ..effects import EFFECTS, nominal_value
 from ..space import AXES, DESIGN_SPACE
 from ..validation import check_positive_int, check_probability, check_seed
-from .emulator import NOMINAL, _nominal_value
+from .emulator import NOMINAL
 
 __all__ = ["REASONS", "ReasonModel", "load_reason_model", "reason_column", "reason_log_likelihood",
            "reason_check"]
@@ -110,7 +110,7 @@ class ReasonModel:
             raise ValueError("emulator runs have no nominal run (effect == 'nominal')")
         effect, value = fail["effect"].to_numpy(), fail["effect_value"].to_numpy(float)
         self.runs_ = {(NOMINAL, None): estimate(effect == NOMINAL)}
-        self.nominal_values_ = {e: _nominal_value(e) for e in EFFECTS}
+        self.nominal_values_ = {e: nominal_value(e) for e in EFFECTS}
         self.grids_ = {}
         for name in EFFECTS:
             values = sorted(float(v) for v in runs.loc[runs["effect"] == name, "effect_value"].unique())

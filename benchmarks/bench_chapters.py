@@ -1,0 +1,41 @@
+"""Each chapter's run time, in course mode (its ``ci_parameters``) and at full size.
+
+What a teacher planning a lab needs: how long a chapter takes with the small sizes a
+student can run on a laptop, and at the book's sizes. Each chapter of ``_toc.yml`` is
+executed with papermill as ``make test`` and ``make book`` execute it
+(:func:`attainment_lite.booktools.execute_chapter`), one at a time. Course mode runs by
+default; ``ATTAINMENT_BENCH_FULL=1`` adds the full sizes (tens of minutes: the
+measured-data chapter alone takes about twenty). The chapters quote these figures in
+their *Course mode* paragraph.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from attainment_lite import booktools
+
+ROOT = Path(__file__).resolve().parents[1]
+FULL = os.environ.get("ATTAINMENT_BENCH_FULL") == "1"
+
+
+def _minutes(chapter: Path, *, course: bool) -> float:
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        booktools.execute_chapter(chapter, Path(tmp) / "out.ipynb", use_ci_parameters=course,
+                                  timeout_s=3600)
+        return round((time.perf_counter() - t) / 60, 2)
+
+
+def run() -> list:
+    rows = []
+    for chapter in booktools.toc_chapters(ROOT):
+        row = {"chapter": chapter.stem, "course_min": _minutes(chapter, course=True)}
+        if FULL:
+            row["full_min"] = _minutes(chapter, course=False)
+        print(row, flush=True)
+        rows.append(row)
+    return rows
