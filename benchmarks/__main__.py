@@ -17,7 +17,12 @@ OUT = Path(__file__).resolve().parents[1] / "_build" / "bench"
 def _table(figures) -> str:
     rows = figures if isinstance(figures, list) else [figures]
     keys = list(dict.fromkeys(k for row in rows for k in row))
-    fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        if isinstance(v, list):  # e.g. each case's row: in the JSON, not the table
+            return f"[{len(v)} rows]"
+        return str(v)
     cells = [[fmt(row.get(k, "")) for k in keys] for row in rows]
     widths = [max(len(k), *(len(c[i]) for c in cells)) for i, k in enumerate(keys)]
     line = lambda vals: "  ".join(v.rjust(w) for v, w in zip(vals, widths))  # noqa: E731
