@@ -13,6 +13,8 @@ each owns and what it may import.
   (measured trials and a twin as a stand-in robot).
 - Perception: ``images``, ``vae``, ``features``, ``pretrained``, ``mapping``.
 - The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``.
+- Fixes: ``fixes`` (adaptive and counterfactual fixes, verified by re-simulation) on
+  ``fix_search`` (the searches).
 - Measured data: ``discrepancy`` (emulators over (x, φ), detection, explanation).
 - Entry points: ``cli`` (the command line) and ``booktools`` (what runs the book:
   chapters, claims, diagrams, the Sphinx extension).

@@ -5,6 +5,7 @@
                           [--n-jobs 2 | --scheduler tcp://host:8786]
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
     attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--design-n 256]
+    attainment-lite fix --ice 1 --angle 13.5 --kp 0.05 --ki 1e-6 --kd 0 [--counterfactual angle_deg] [--verify 20]
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
     attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
 
@@ -132,6 +133,33 @@ def _diagnose(args) -> int:
     return 0
 
 
+def _fix(args) -> int:
+    from .validation import check_positive_int
+
+    point = {"ice": args.ice, "angle_deg": args.angle_deg, "kp": args.kp, "ki": args.ki, "kd": args.kd}
+    if args.verify is not None:
+        check_positive_int(args.verify, "--verify")
+    from . import fixes
+    from .reference_model import REFERENCE_DATASET, reference_model
+
+    model = reference_model(seed=args.seed)
+    options = dict(eta=args.eta, reading=args.reading, confidence=args.confidence, method=args.method,
+                   seed=args.seed, ice_midpoint=args.ice_midpoint)
+    if args.counterfactual is None:
+        fix = fixes.adaptive_fix(model, point, **options)
+    else:
+        fix = fixes.counterfactual_fix(model, point, free=tuple(args.counterfactual.split(",")), **options)
+    print(f"model: the book's performance model (GP on {REFERENCE_DATASET})")
+    print(fix.summary())
+    print(fix.table().to_string())
+    if args.verify is not None and fix.found:
+        print(f"re-simulating the fix {args.verify} times ...", file=sys.stderr)
+        print(fixes.verify(fix, n=args.verify, seed=args.seed, n_jobs=args.n_jobs, progress=True).summary())
+    elif args.verify is not None:
+        print("nothing to verify: no fix was found")
+    return 0 if fix.found else 1
+
+
 def _data(args) -> int:
     from .datasets import DATASETS, make_dataset
 
@@ -202,6 +230,24 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--design-n", type=int, default=256, help="trials re-simulated by the extended simulator")
     g.add_argument("--n-jobs", type=int, default=2, help="local worker processes of the re-simulation")
     g.set_defaults(func=_diagnose)
+
+    f = sub.add_parser("fix", help="the smallest change of x that the model predicts into the attainment region")
+    f.add_argument("--ice", type=float, required=True, help="0 or 1 (a reading in between needs --ice-midpoint)")
+    f.add_argument("--angle", "--angle-deg", dest="angle_deg", type=float, required=True, help="ramp angle, degrees")
+    for gain in ("kp", "ki", "kd"):
+        f.add_argument(f"--{gain}", type=float, required=True)
+    f.add_argument("--counterfactual", default=None, choices=("angle_deg", "ice", "ice,angle_deg"),
+                   help="move these features instead of the gains")
+    f.add_argument("--method", default="optimise", choices=("optimise", "sis", "oracle"))
+    f.add_argument("--eta", type=float, default=0.8, help="the region's threshold η")
+    f.add_argument("--reading", default="mean", choices=("mean", "probabilistic"),
+                   help="target p̂ ≥ η (mean) or P[p̂ > η] ≥ --confidence (probabilistic)")
+    f.add_argument("--confidence", type=float, default=0.95)
+    f.add_argument("--ice-midpoint", type=float, default=None, help="threshold of a continuous ice reading")
+    f.add_argument("--verify", type=int, default=None, metavar="N", help="re-simulate the fix N times")
+    f.add_argument("--seed", type=int, default=0, help="seed of the model fit, the search and the re-simulation")
+    f.add_argument("--n-jobs", type=int, default=2, help="local worker processes of the re-simulation")
+    f.set_defaults(func=_fix)
 
     d = sub.add_parser("data", help="regenerate committed data sets under data/")
     d.add_argument("names", nargs="*", help="data sets (default: all)")
