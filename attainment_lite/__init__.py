@@ -12,7 +12,8 @@ each owns and what it may import.
 - Runs: ``designs``, ``provenance``, ``runners``, ``sweep``, ``datasets``, ``measured``
   (measured trials and a twin as a stand-in robot).
 - Perception: ``images``, ``vae``, ``features``, ``pretrained``, ``mapping``.
-- The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``.
+- The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``,
+  ``reference_model`` (the book's GP on the committed 400-trial sweep).
 - Fixes: ``fixes`` (adaptive and counterfactual fixes, verified by re-simulation) on
   ``fix_search`` (the searches).
 - Measured data: ``discrepancy`` (emulators over (x, φ), detection, explanation).
