@@ -6,4 +6,5 @@ chapters:
   - file: book/simulation
   - file: book/features
   - file: book/regions
+  - file: book/fixes
   - file: book/measured

@@ -15,7 +15,7 @@ each owns and what it may import.
 - The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``,
   ``reference_model`` (the book's GP on the committed 400-trial sweep).
 - Fixes: ``fixes`` (adaptive and counterfactual fixes, verified by re-simulation) on
-  ``fix_search`` (the searches).
+  ``fix_search`` (the searches); ``fix_evaluation`` (the methods compared, fixes re-simulated).
 - Measured data: ``discrepancy`` (emulators over (x, φ), detection, explanation).
 - Entry points: ``cli`` (the command line) and ``booktools`` (what runs the book:
   chapters, claims, diagrams, the Sphinx extension).

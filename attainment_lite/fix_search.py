@@ -114,7 +114,7 @@ def oracle_search(margin, u0, *, per_axis: int | None = None, n_polish: int = 8)
 
 
 def optimise_search(margin, u0, *, n_starts: int = 4, coarse_per_axis: int | None = None,
-                    max_iter: int = 60) -> SearchResult:
+                    max_iter: int = 40) -> SearchResult:
     """SLSQP from several starts: the start itself and the nearest valid points of a coarse grid.
 
     The objective ||u − u0||² has its exact gradient; the margin's gradient is taken by
@@ -134,20 +134,25 @@ def optimise_search(margin, u0, *, n_starts: int = 4, coarse_per_axis: int | Non
         order = valid[np.argsort(np.linalg.norm(coarse[valid] - u0, axis=1))]
     starts = [np.clip(u0, 0, 1)] + [coarse[i] for i in order[: n_starts - 1]]
     eye = np.eye(d) * _FD_STEP
+    cache = {}
 
-    def constraint(u):
-        return f(np.clip(u, 0, 1)[None, :])[0] - _SLACK
-
-    def constraint_jac(u):  # central differences, one-sided at the box's faces
-        up, down = np.clip(u + eye, 0, 1), np.clip(u - eye, 0, 1)
-        m = f(np.vstack([up, down]))
-        return (m[:d] - m[d:]) / np.maximum((up - down).diagonal(), 1e-12)
+    def evaluate(u):
+        """The margin at u and its gradient (central differences, one-sided at the box's faces): one model call."""
+        u = np.clip(u, 0, 1)
+        key = u.tobytes()
+        if key not in cache:
+            up, down = np.clip(u + eye, 0, 1), np.clip(u - eye, 0, 1)
+            m = f(np.vstack([u[None, :], up, down]))
+            cache.clear()  # SLSQP asks for the value and the gradient at the same point, then moves on
+            cache[key] = (m[0], (m[1:d + 1] - m[d + 1:]) / np.maximum((up - down).diagonal(), 1e-12))
+        return cache[key]
 
     answers = [coarse[order[:1]].reshape(-1, d)] if len(valid) else []
     for start in starts:
         res = optimize.minimize(
             lambda u: float(np.sum((u - u0) ** 2)), start, jac=lambda u: 2 * (u - u0), method="SLSQP",
-            bounds=[(0.0, 1.0)] * d, constraints=[{"type": "ineq", "fun": constraint, "jac": constraint_jac}],
+            bounds=[(0.0, 1.0)] * d,
+            constraints=[{"type": "ineq", "fun": lambda u: evaluate(u)[0] - _SLACK, "jac": lambda u: evaluate(u)[1]}],
             options={"maxiter": max_iter, "ftol": 1e-10})
         answers.append(np.clip(res.x, 0, 1)[None, :])
     U = np.vstack(answers)

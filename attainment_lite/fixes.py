@@ -143,17 +143,18 @@ def _check_point(x, ice_midpoint) -> tuple[dict, float | None]:
     point = {}
     for a in AXES:
         spec = X_AXES[a]
-        value = x[a]
-        if isinstance(value, np.generic):
-            value = value.item()
-        point[a] = check_real(value, f"x[{a!r}]", low=spec.low, high=spec.high, hint=spec.hint)
+        value = x[a].item() if isinstance(x[a], np.generic) else x[a]
+        if a == "ice" and ice_midpoint is not None:  # a mapped reading may fall outside [0, 1] (the paper's 1.09)
+            point[a] = check_real(value, "x['ice'] (a continuous ice reading)")
+        else:
+            point[a] = check_real(value, f"x[{a!r}]", low=spec.low, high=spec.high, hint=spec.hint)
     ice_reading = None
-    if point["ice"] not in (0.0, 1.0):
-        if ice_midpoint is None:
-            raise ValueError(f"x['ice'] must be 0 or 1; got {point['ice']!r}. A continuous ice reading "
-                             "(e.g. from the image map) needs ice_midpoint=, the map's midpoint to threshold at")
+    if ice_midpoint is not None:
         ice_reading = point["ice"]
-        point["ice"] = 1.0 if ice_reading >= check_real(ice_midpoint, "ice_midpoint", low=0, high=1) else 0.0
+        point["ice"] = 1.0 if ice_reading >= check_real(ice_midpoint, "ice_midpoint") else 0.0
+    elif point["ice"] not in (0.0, 1.0):
+        raise ValueError(f"x['ice'] must be 0 or 1; got {point['ice']!r}. A continuous ice reading "
+                         "(e.g. from the image map) needs ice_midpoint=, the map's midpoint to threshold at")
     return point, ice_reading
 
 

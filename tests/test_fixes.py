@@ -96,6 +96,7 @@ def test_a_continuous_ice_reading_is_thresholded_at_the_midpoint():
     model = BallModel(CENTRE, radius=0.3)
     fix = fixes.adaptive_fix(model, dict(FAILING, ice=0.53), ice_midpoint=0.5)
     assert fix.x["ice"] == 1.0 and fix.ice_reading == 0.53
+    assert fixes.adaptive_fix(model, dict(FAILING, ice=1.09), ice_midpoint=0.5).x["ice"] == 1.0  # the paper's reading
     assert fixes.adaptive_fix(model, dict(FAILING, ice=0.47), ice_midpoint=0.5).x["ice"] == 0.0
     with pytest.raises(ValueError, match="ice_midpoint"):
         fixes.adaptive_fix(model, dict(FAILING, ice=0.53))
@@ -197,3 +198,30 @@ def test_cli_fix_refuses_bad_input_in_one_line(capsys, argv, message):
     assert main(["fix", *[t for kv in args.items() for t in kv]]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+# ------------------------------------------------------------------ evaluation of the methods
+
+
+def test_methods_are_compared_against_the_oracle_on_failing_points_of_both_surfaces():
+    import pandas as pd
+
+    from attainment_lite import fix_evaluation
+
+    rng = np.random.default_rng(0)
+    trials = pd.DataFrame({"ice": rng.integers(0, 2, 60).astype(float), "angle_deg": rng.uniform(0, 30, 60),
+                           "kp": rng.uniform(0.01, 2, 60), "ki": rng.uniform(0, 0.05, 60),
+                           "kd": rng.uniform(0, 0.01, 60)})
+    # on ice nothing attains (ice is 1 design range from the ball); without ice the right gains always do,
+    # since no angle lies farther than 2/3 of a range from the centre's 10 degrees
+    model = BallModel(dict(CENTRE, ice=0.0), radius=0.7)
+    points = fix_evaluation.failing_points(model, trials, 6, seed=1)
+    assert (points["p_hat"] < 0.8).all() and sorted(points["surface"].value_counts().tolist()) == [3, 3]
+    comparison = fix_evaluation.compare_methods(model, points, kinds=("adaptive",))
+    table = fix_evaluation.method_table(comparison).set_index("method")
+    assert (table["n_with_fix"] == 3).all()  # the three dry points
+    assert (table["validity"] == 1.0).all() and (table["frozen_moved"] == 0).all()
+    assert table.loc["optimise", "distance_ratio"] <= 1.02 and table.loc["oracle", "distance_ratio"] == 1.0
+    assert (table["beyond_oracle"] == 0).all()
+    with pytest.raises(ValueError, match="only"):
+        fix_evaluation.failing_points(model, trials.iloc[:3], 50)
