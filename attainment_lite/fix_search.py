@@ -113,26 +113,30 @@ def oracle_search(margin, u0, *, per_axis: int | None = None, n_polish: int = 8)
     return _answer(u0, polished, f(polished), f)
 
 
-def optimise_search(margin, u0, *, n_starts: int = 4, coarse_per_axis: int | None = None,
-                    max_iter: int = 40) -> SearchResult:
-    """SLSQP from several starts: the start itself and the nearest valid points of a coarse grid.
+def optimise_search(margin, u0, *, n_starts: int = 3, coarse_per_axis: int | None = None,
+                    max_iter: int = 30) -> SearchResult:
+    """SLSQP polishing the nearest valid points of a coarse grid.
 
-    The objective ||u − u0||² has its exact gradient; the margin's gradient is taken by
-    central differences (2d extra points, one model call). Each answer is re-checked on
-    the model; the nearest valid one wins, pulled along its ray towards u0 when that
-    brings it closer.
+    A coarse grid (one model call) finds valid points; the ``n_starts`` nearest, each
+    first pulled along its ray towards u0 to the region's edge (:func:`ray_entry`), start
+    SLSQP on ||u − u0||² subject to margin(u) ≥ 0 -- near the answer already, so it needs
+    few iterations. The objective has its exact gradient; the margin's is taken by central
+    differences (2d extra points in the same model call as the value). With no valid
+    coarse point, one start from the coarse point of largest margin, and from u0. Each
+    answer is re-checked on the model; the nearest valid one wins.
     """
     f = _Counted(margin)
     u0 = np.asarray(u0, float)
     d = len(u0)
+    start0 = np.clip(u0, 0, 1)
     coarse = _grid(d, coarse_per_axis or {1: 31, 2: 13}.get(d, 7))
     m_coarse = f(coarse)
     valid = np.flatnonzero(m_coarse >= 0)
-    if len(valid) == 0:  # no valid coarse point: start from the most promising ones
-        order = np.argsort(-m_coarse)
-    else:
+    if len(valid):
         order = valid[np.argsort(np.linalg.norm(coarse[valid] - u0, axis=1))]
-    starts = [np.clip(u0, 0, 1)] + [coarse[i] for i in order[: n_starts - 1]]
+        starts = [ray_entry(start0, coarse[i], f, n_samples=16) for i in order[:n_starts]]
+    else:  # no valid coarse point: the region, if any, is smaller than a coarse cell
+        starts = [coarse[int(np.argmax(m_coarse))], start0]
     eye = np.eye(d) * _FD_STEP
     cache = {}
 
@@ -147,7 +151,7 @@ def optimise_search(margin, u0, *, n_starts: int = 4, coarse_per_axis: int | Non
             cache[key] = (m[0], (m[1:d + 1] - m[d + 1:]) / np.maximum((up - down).diagonal(), 1e-12))
         return cache[key]
 
-    answers = [coarse[order[:1]].reshape(-1, d)] if len(valid) else []
+    answers = [np.vstack(starts)] if len(valid) else []  # the polished starts are valid answers themselves
     for start in starts:
         res = optimize.minimize(
             lambda u: float(np.sum((u - u0) ** 2)), start, jac=lambda u: 2 * (u - u0), method="SLSQP",
@@ -158,7 +162,7 @@ def optimise_search(margin, u0, *, n_starts: int = 4, coarse_per_axis: int | Non
     U = np.vstack(answers)
     best = _answer(u0, U, f(U), f)
     if best.valid:
-        u = ray_entry(np.clip(u0, 0, 1), best.u, f)
+        u = ray_entry(start0, best.u, f)
         m = f(u[None, :])[0]
         if m >= 0 and np.linalg.norm(u - u0) < np.linalg.norm(best.u - u0):
             best = SearchResult(u, True, float(m), f.n)
@@ -190,7 +194,8 @@ def sis_search(margin, u0, *, n_particles: int = 256, n_rounds: int = 10, scale:
     The *attribution prior*: a move δ ~ N(0, diag(σ²)) with σ_i = ``scale`` · max(w_i /
     max w, ``floor``), w the :func:`attribution` at u0, so the axes that move the model's
     reading most are explored most. Each round proposes particles around the current
-    population (the start, in the first round) with a spread that shrinks by ``shrink``,
+    population (the start, in the first round) with a spread that shrinks by ``shrink``
+    once a valid particle has been seen (and grows by it, up to the whole box, until then),
     weights each by exp(−d/τ) · Φ(margin / 0.1) (near, and inside or nearly inside the
     region; τ the median distance of the round), and resamples by those weights
     (systematic resampling). The nearest valid particle of all rounds is kept and pulled
@@ -205,8 +210,9 @@ def sis_search(margin, u0, *, n_particles: int = 256, n_rounds: int = 10, scale:
     population = np.repeat(np.clip(u0, 0, 1)[None, :], n_particles, axis=0)
     best_u, best_d, best_m = None, np.inf, -np.inf
     fallback_u, fallback_m = population[0].copy(), -np.inf
-    for r in range(n_rounds):
-        particles = np.clip(population + rng.normal(size=(n_particles, d)) * sigma * shrink ** r, 0, 1)
+    spread = 1.0
+    for _ in range(n_rounds):
+        particles = np.clip(population + rng.normal(size=(n_particles, d)) * sigma * spread, 0, 1)
         m = f(particles)
         dist = np.linalg.norm(particles - u0, axis=1)
         ok = np.flatnonzero(m >= 0)
@@ -214,6 +220,8 @@ def sis_search(margin, u0, *, n_particles: int = 256, n_rounds: int = 10, scale:
             i = ok[np.argmin(dist[ok])]
             if dist[i] < best_d:
                 best_u, best_d, best_m = particles[i].copy(), dist[i], m[i]
+        # shrink once the region is found; until then search wider (the region may be small or far)
+        spread = spread * shrink if best_u is not None else min(spread / shrink, 1.0 / scale)
         if m.max() > fallback_m:
             fallback_u, fallback_m = particles[int(np.argmax(m))].copy(), float(m.max())
         tau = max(float(np.median(dist)), 1e-3)
