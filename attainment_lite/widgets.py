@@ -124,6 +124,7 @@ class RegionSlicer(w.VBox):
         if self._x.value == self._y.value:  # keep the last slice, and say why it does not change
             self._message.value = (f"<b>x and y are both {self._x.value}</b>: a slice needs two different axes; "
                                    "pick another one for x or y (the figure below is the last valid slice).")
+            self._hidden_box.children = []  # the last slice's hidden sliders would move nothing now
             return
         self._message.value = ""
         self._hidden_box.children = [s for a, s in self._sliders.items()

@@ -84,8 +84,10 @@ def test_choosing_the_same_axis_twice_says_why_nothing_redraws():
     png = slicer._png
     slicer._y.value = "angle_deg"
     assert "two different axes" in slicer._message.value and slicer._png == png
+    assert slicer._hidden_box.children == ()  # no stray sliders of the last slice, which would move nothing
     slicer._y.value = "ice"
     assert slicer._message.value == "" and slicer._png != png
+    assert [s.description for s in slicer._hidden_box.children] == ["kp", "ki", "kd"]
 
 
 def test_small_gains_read_out_as_numbers_and_the_png_is_drawn_denser_than_shown():
