@@ -5,8 +5,9 @@ student can run on a laptop, and at the book's sizes. Each chapter of ``_toc.yml
 executed with papermill as ``make test`` and ``make book`` execute it
 (:func:`attainment_lite.booktools.execute_chapter`), one at a time. Course mode runs by
 default; ``ATTAINMENT_BENCH_FULL=1`` adds the full sizes (tens of minutes: the
-measured-data chapter alone takes about twenty). The chapters quote these figures in
-their *Course mode* paragraph.
+measured-data chapter alone takes about twenty), and ``ATTAINMENT_BENCH_CHAPTERS=a,b``
+runs only the chapters named (file stems). The chapters quote these figures in their
+*Course mode* paragraph.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from attainment_lite import booktools
 
 ROOT = Path(__file__).resolve().parents[1]
 FULL = os.environ.get("ATTAINMENT_BENCH_FULL") == "1"
+ONLY = [c for c in os.environ.get("ATTAINMENT_BENCH_CHAPTERS", "").split(",") if c]
 
 
 def _minutes(chapter: Path, *, course: bool) -> float:
@@ -33,6 +35,8 @@ def _minutes(chapter: Path, *, course: bool) -> float:
 def run() -> list:
     rows = []
     for chapter in booktools.toc_chapters(ROOT):
+        if ONLY and chapter.stem not in ONLY:
+            continue
         row = {"chapter": chapter.stem, "course_min": _minutes(chapter, course=True)}
         if FULL:
             row["full_min"] = _minutes(chapter, course=False)
