@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -177,25 +177,25 @@ class _Target:
     eta: float
     reading: str
     confidence: float
-    n_calls: int = field(default=0)
+
+    @property
+    def level(self) -> float:
+        """What the reading must reach: η for the mean reading, the confidence for the probabilistic one."""
+        return self.eta if self.reading == "mean" else self.confidence
 
     def values(self, X: np.ndarray) -> np.ndarray:
         """The target's reading at rows X (axes' units)."""
-        self.n_calls += 1
         if self.reading == "mean":
             return np.asarray(self.model.predict_success(X), float)
         return np.asarray(self.model.prob_above(X, self.eta), float)
 
     def margin(self, X: np.ndarray) -> np.ndarray:
         """≥ 0 exactly where the target is reached; on the probit scale, so it is smooth for the searches."""
-        level = self.eta if self.reading == "mean" else self.confidence
-        p = np.clip(self.values(X), _P_EDGE, 1 - _P_EDGE)
-        m = special.ndtri(p) - special.ndtri(level)
-        return np.where(self.values_reach(p, level), np.maximum(m, 0.0), np.minimum(m, -1e-15))
-
-    @staticmethod
-    def values_reach(p, level):
-        return p >= level
+        values = self.values(X)
+        p = np.clip(values, _P_EDGE, 1 - _P_EDGE)
+        m = special.ndtri(p) - special.ndtri(self.level)
+        # the sign follows the reading itself, not its clipped probit
+        return np.where(values >= self.level, np.maximum(m, 0.0), np.minimum(m, -1e-15))
 
 
 def _search(method: str, margin, u0: np.ndarray, seed: int, options: dict):
@@ -271,10 +271,10 @@ def find_fix(model, x, free, eta: float = 0.8, *, reading: str = "mean", confide
     valid = [c for c in candidates if c[1]]
     chosen = min(valid, key=lambda c: c[0]) if valid else max(candidates, key=lambda c: c[2])
     x_fix = dict(zip(AXES, (float(v) for v in chosen[3])))
-    before = np.array([x0]), np.array([chosen[3]])
-    p_before, p_after = (float(model.predict_success(v)[0]) for v in before)
-    r_before, r_after = (float(target.values(v)[0]) for v in before)
-    found = bool(chosen[1]) and target.values_reach(r_after, eta if reading == "mean" else confidence)
+    ends = np.array([x0]), np.array([chosen[3]])
+    p_before, p_after = (float(model.predict_success(v)[0]) for v in ends)
+    r_before, r_after = (float(target.values(v)[0]) for v in ends)
+    found = bool(chosen[1]) and r_after >= target.level
     moved = tuple(a for a in AXES if x_fix[a] != point[a])
     return Fix(kind=kind, method=method, free=free, x=point, x_fix=x_fix, found=bool(found),
                distance=scaled_distance(point, x_fix), p_before=p_before, p_after=p_after,
