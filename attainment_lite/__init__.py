@@ -11,7 +11,8 @@ each owns and what it may import.
   and the twin).
 - Runs: ``designs``, ``provenance``, ``runners``, ``sweep``, ``datasets``, ``measured``
   (measured trials and a twin as a stand-in robot).
-- Perception: ``images``, ``vae``, ``features``, ``pretrained``, ``mapping``.
+- Perception: ``images``, ``physical_camera`` (the physical camera's optics and sensor),
+  ``vae``, ``features``, ``pretrained``, ``mapping``.
 - The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``,
   ``reference_model`` (the book's GP on the committed 400-trial sweep).
 - Fixes: ``fixes`` (adaptive and counterfactual fixes, verified by re-simulation) on
