@@ -12,6 +12,7 @@ each owns and what it may import.
 - Runs: ``designs``, ``provenance``, ``runners``, ``sweep``, ``datasets``, ``measured``
   (measured trials and a twin as a stand-in robot).
 - Perception: ``images``, ``physical_camera`` (the physical camera's optics and sensor),
+  ``physical_domain`` (the twin's world as the physical camera sees it),
   ``vae``, ``features``, ``pretrained``, ``mapping``.
 - The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``,
   ``reference_model`` (the book's GP on the committed 400-trial sweep).

@@ -647,9 +647,13 @@ def onboard_camera_pose(angle_deg: float, config: WorldConfig = WorldConfig(), *
             "fov_deg": _CAMERA_FOV_DEG}
 
 
+#: The renderer's light unless told otherwise: the simulated domain's (and the committed VAE's training images').
+DEFAULT_LIGHT = {"direction": (0.4, -0.3, 1.0), "colour": None, "shadow": False}
+
+
 def render(angle_deg: float, ice: bool | int, config: WorldConfig = WorldConfig(), view: str = "overview",
            width: int = 320, height: int = 240, *, seed: int = 0,
-           camera: dict | None = None) -> np.ndarray:
+           camera: dict | None = None, light: dict | None = None, textures: dict | None = None) -> np.ndarray:
     """Render the scene with PyBullet's software renderer (no display needed).
 
     Parameters
@@ -666,6 +670,12 @@ def render(angle_deg: float, ice: bool | int, config: WorldConfig = WorldConfig(
         Seed of the world's jitter (friction spread does not change the image).
     camera : dict, optional
         Override of the camera pose (keys as returned by :func:`onboard_camera_pose`).
+    light : dict, optional
+        ``direction`` (3 numbers), ``colour`` (RGB in [0, 1], or None: white) and
+        ``shadow`` (bool); missing keys keep :data:`DEFAULT_LIGHT`.
+    textures : dict, optional
+        Image files to paint on the ramp: ``"ice"`` on the ice tile (when iced),
+        ``"ramp"`` on the other tiles; each is tinted by nothing (drawn as it is).
 
     Returns
     -------
@@ -679,9 +689,24 @@ def render(angle_deg: float, ice: bool | int, config: WorldConfig = WorldConfig(
     for name, v in (("width", width), ("height", height)):
         if not isinstance(v, (int, np.integer)) or not 8 <= int(v) <= 4096:
             raise ValueError(f"{name} must be an integer in [8, 4096]; got {v!r}")
+    unknown = set(light or {}) - set(DEFAULT_LIGHT)
+    if unknown:
+        raise ValueError(f"light takes {sorted(DEFAULT_LIGHT)}; got unknown key(s) {sorted(unknown)}")
+    light = {**DEFAULT_LIGHT, **(light or {})}
+    unknown = set(textures or {}) - {"ice", "ramp"}
+    if unknown:
+        raise ValueError(f"textures takes 'ice' and 'ramp'; got unknown key(s) {sorted(unknown)}")
     c = p.connect(p.DIRECT)
     try:
         world = build_world(c, angle_deg, ice, config, np.random.default_rng(seed))
+        for part, path in (textures or {}).items():
+            texture = p.loadTexture(str(path), physicsClientId=c)
+            if part == "ice":
+                tiles = [world.ice_id] if ice else []
+            else:  # without ice the ice tile is plain plank too
+                tiles = [t for t in world.ramp_ids if t != world.ice_id or not ice]
+            for tile_id in tiles:
+                p.changeVisualShape(tile_id, -1, textureUniqueId=texture, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
         if view == "onboard":
             # the picture is taken before the run, robot on the floor at the foot
             pose = camera or onboard_camera_pose(angle_deg, config)
@@ -693,8 +718,10 @@ def render(angle_deg: float, ice: bool | int, config: WorldConfig = WorldConfig(
                               "up": [0, 0, 1], "fov_deg": 55.0}
         view_m = p.computeViewMatrix(pose["eye"], pose["target"], pose["up"], physicsClientId=c)
         proj = p.computeProjectionMatrixFOV(pose["fov_deg"], width / height, 0.05, 30.0, physicsClientId=c)
+        extra = {} if light["colour"] is None else {"lightColor": [float(v) for v in light["colour"]]}
         img = p.getCameraImage(int(width), int(height), view_m, proj, renderer=p.ER_TINY_RENDERER,
-                               lightDirection=[0.4, -0.3, 1.0], shadow=0, physicsClientId=c)
+                               lightDirection=[float(v) for v in light["direction"]], shadow=int(bool(light["shadow"])),
+                               physicsClientId=c, **extra)
         rgba = np.asarray(img[2], dtype=np.uint8).reshape(int(height), int(width), 4)
         return np.ascontiguousarray(rgba[:, :, :3])
     finally:
