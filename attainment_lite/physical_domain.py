@@ -29,7 +29,7 @@ import numpy as np
 from .physical_camera import PhysicalCamera, apply_sensor, camera_pose
 from .validation import check_real, check_seed
 
-__all__ = ["PhysicalScene", "render_physical"]
+__all__ = ["PhysicalScene", "render_physical", "physical_images"]
 
 _TEXTURE_PX = 64  # texture side: finer than a 64 × 64 image resolves the tile
 
@@ -153,3 +153,24 @@ def render_physical(angle_deg: float, ice: int, *, scene: PhysicalScene = Physic
                        camera=camera_pose(camera, lateral_m=lateral_m, heading_deg=heading_deg),
                        light=scene.light(), textures=textures)
     return apply_sensor(image, camera, seed)
+
+
+def physical_images(factors, *, scene: PhysicalScene = PhysicalScene(), camera: PhysicalCamera = PhysicalCamera(),
+                    twin=None, seed: int = 0, size: int = 64, progress: bool = False) -> np.ndarray:
+    """The physical camera's image of each row of a factor table (:func:`attainment_lite.images.draw_factors`).
+
+    Rows carry ``ice``, ``angle_deg`` (reported) and the pose jitter ``lateral_m`` and
+    ``heading_deg``; image k is seeded by ``seed + k`` (textures and sensor noise), so
+    the first rows do not depend on how many are asked for. Returns (n, size, size, 3) uint8.
+    """
+    from tqdm.auto import tqdm
+
+    seed = check_seed(seed)
+    missing = [c for c in ("ice", "angle_deg", "lateral_m", "heading_deg") if c not in factors.columns]
+    if missing:
+        raise ValueError(f"factors is missing column(s) {missing}; draw them with images.draw_factors")
+    rows = zip(factors["ice"], factors["angle_deg"], factors["lateral_m"], factors["heading_deg"])
+    out = [render_physical(float(a), int(i), scene=scene, camera=camera, twin=twin, seed=seed + k, size=size,
+                           lateral_m=float(lat), heading_deg=float(head))
+           for k, (i, a, lat, head) in enumerate(tqdm(list(rows), desc="physical images", disable=not progress))]
+    return np.stack(out) if out else np.empty((0, size, size, 3), np.uint8)

@@ -63,3 +63,19 @@ def test_bad_render_inputs_are_refused():
         render(10.0, 1, view="onboard", width=16, height=16, light={"colour": None, "glow": 1})
     with pytest.raises(ValueError, match="textures takes"):
         render(10.0, 1, view="onboard", width=16, height=16, textures={"floor": "x.png"})
+
+
+def test_a_table_of_factors_gives_one_seeded_image_per_row_independent_of_its_length():
+    from attainment_lite.images import draw_factors
+    from attainment_lite.physical_domain import physical_images
+
+    factors = draw_factors(3, seed=5)
+    images = physical_images(factors, seed=7, size=16)
+    assert images.shape == (3, 16, 16, 3) and images.dtype == np.uint8
+    assert np.array_equal(physical_images(factors.iloc[:2], seed=7, size=16), images[:2])
+    row = factors.iloc[1]
+    assert np.array_equal(images[1], render_physical(float(row.angle_deg), int(row.ice), seed=8, size=16,
+                                                     lateral_m=float(row.lateral_m),
+                                                     heading_deg=float(row.heading_deg)))
+    with pytest.raises(ValueError, match="lateral_m"):
+        physical_images(factors.drop(columns="lateral_m"))
