@@ -24,7 +24,6 @@ with an attribution prior) and ``"oracle"`` (dense brute force, the reference).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
@@ -247,10 +246,9 @@ def find_fix(model, x, free, eta: float = 0.8, *, reading: str = "mean", confide
     for level in ice_levels:
         base = x0.copy()
         base[ice_i] = level
-        ice_cost = abs(level - point["ice"]) / _SPAN[ice_i]
         if not continuous:
             m = float(target.margin(base[None, :])[0])
-            candidates.append((ice_cost, m >= 0, m, base, 1))
+            candidates.append((scaled_distance(point, dict(zip(AXES, base))), m >= 0, m, base, 1))
             continue
 
         def margin(U, base=base):
@@ -265,8 +263,8 @@ def find_fix(model, x, free, eta: float = 0.8, *, reading: str = "mean", confide
         # keep frozen-within-continuous exact where the search did not move an axis
         xc[continuous] = np.where(np.isclose(xc[continuous], x0[continuous], rtol=0, atol=1e-12),
                                   x0[continuous], xc[continuous])
-        dist = math.hypot(ice_cost, float(np.linalg.norm((xc[continuous] - x0[continuous]) / _SPAN[continuous])))
-        candidates.append((dist, result.valid, result.margin, xc, result.n_evaluations))
+        candidates.append((scaled_distance(point, dict(zip(AXES, xc))), result.valid, result.margin, xc,
+                           result.n_evaluations))
 
     valid = [c for c in candidates if c[1]]
     chosen = min(valid, key=lambda c: c[0]) if valid else max(candidates, key=lambda c: c[2])
@@ -277,7 +275,7 @@ def find_fix(model, x, free, eta: float = 0.8, *, reading: str = "mean", confide
     found = bool(chosen[1]) and r_after >= target.level
     moved = tuple(a for a in AXES if x_fix[a] != point[a])
     return Fix(kind=kind, method=method, free=free, x=point, x_fix=x_fix, found=bool(found),
-               distance=scaled_distance(point, x_fix), p_before=p_before, p_after=p_after,
+               distance=float(chosen[0]), p_before=p_before, p_after=p_after,
                reading_before=r_before, reading_after=r_after, eta=eta, reading=reading, confidence=confidence,
                moved=moved, ice_reading=ice_reading, n_evaluations=int(sum(c[4] for c in candidates)),
                seconds=time.perf_counter() - t0)

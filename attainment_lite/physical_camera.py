@@ -15,7 +15,6 @@ unchanged, so each effect on the committed VAE's latents can be measured on its 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -93,12 +92,11 @@ def camera_pose(camera: PhysicalCamera, *, distance_before_ramp_m: float = 0.4, 
     The robot stands where the simulated camera's robot stands (its mast 0.45 m ahead of
     its centre); only the lens's height, pitch and field of view are the physical camera's.
     """
-    x = -distance_before_ramp_m - 0.5 + 0.45
-    pitch, yaw = math.radians(camera.pitch_deg), math.radians(heading_deg)
-    eye = np.array([x, lateral_m, camera.height_m])
-    direction = np.array([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)])
-    return {"eye": eye.tolist(), "target": (eye + direction).tolist(), "up": [0.0, 0.0, 1.0],
-            "fov_deg": float(camera.fov_deg)}
+    from .world import onboard_camera_pose
+
+    return onboard_camera_pose(0.0, lateral_m=lateral_m, heading_deg=heading_deg,
+                               distance_before_ramp_m=distance_before_ramp_m, height_m=camera.height_m,
+                               pitch_deg=camera.pitch_deg, fov_deg=camera.fov_deg)
 
 
 def apply_sensor(images: np.ndarray, camera: PhysicalCamera, seed: int) -> np.ndarray:

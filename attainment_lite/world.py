@@ -619,7 +619,8 @@ _CAMERA_FOV_DEG = 55.0
 
 def onboard_camera_pose(angle_deg: float, config: WorldConfig = WorldConfig(), *,
                         lateral_m: float = 0.0, heading_deg: float = 0.0,
-                        distance_before_ramp_m: float = 0.4) -> dict:
+                        distance_before_ramp_m: float = 0.4, height_m: float = _CAMERA_HEIGHT_M,
+                        pitch_deg: float = _CAMERA_PITCH_DEG, fov_deg: float = _CAMERA_FOV_DEG) -> dict:
     """Pose of the Husky's camera while it waits at the foot of the ramp.
 
     The camera sits on a sensor mast at the robot's front (0.45 m ahead of its
@@ -627,7 +628,8 @@ def onboard_camera_pose(angle_deg: float, config: WorldConfig = WorldConfig(), *
     ``distance_before_ramp_m`` before the ramp's foot, looking straight up the ramp,
     pitched 15° down, with a 55° field of view.  From there the ramp's outline, its
     top edge at every angle and the ice tile are in view, as in the paper's on-board
-    images; the ice sheet covers 6–11 % of a 64 × 64 image.  (From a bumper-height
+    images; the ice sheet covers 6–11 % of a 64 × 64 image. ``height_m``, ``pitch_deg``
+    and ``fov_deg`` place another camera on the same robot (the physical one).  (From a bumper-height
     camera, 0.4 m up, it covers 1.5–4 %; in our runs the Beta-VAE with β = 20 then
     kept no latent for it.)
 
@@ -640,11 +642,11 @@ def onboard_camera_pose(angle_deg: float, config: WorldConfig = WorldConfig(), *
     del angle  # the pose does not depend on the angle: the robot is on the floor
     x = -distance_before_ramp_m - 0.5 + 0.45
     yaw = math.radians(heading_deg)
-    eye = np.array([x, lateral_m, _CAMERA_HEIGHT_M])
-    pitch = math.radians(_CAMERA_PITCH_DEG)
+    eye = np.array([x, lateral_m, float(height_m)])
+    pitch = math.radians(pitch_deg)
     direction = np.array([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)])
     return {"eye": eye.tolist(), "target": (eye + direction).tolist(), "up": [0.0, 0.0, 1.0],
-            "fov_deg": _CAMERA_FOV_DEG}
+            "fov_deg": float(fov_deg)}
 
 
 #: The renderer's light unless told otherwise: the simulated domain's (and the committed VAE's training images').
