@@ -7,4 +7,5 @@ chapters:
   - file: book/features
   - file: book/regions
   - file: book/fixes
+  - file: book/mapping
   - file: book/measured

@@ -16,6 +16,9 @@ each owns and what it may import.
   ``vae``, ``features``, ``pretrained``, ``mapping``.
 - The performance model: ``regions``, ``phenomena``, ``plots``, ``widgets``,
   ``reference_model`` (the book's GP on the committed 400-trial sweep).
+- Sim to physical: ``feature_maps`` (the paper's lines and ridge, calibrated on labelled
+  physical images), ``physical_predictor`` (image and gains to p̂), ``mapping_evaluation``
+  (how good the maps are), ``mapping_plots``.
 - Fixes: ``fixes`` (adaptive and counterfactual fixes, verified by re-simulation) on
   ``fix_search`` (the searches); ``fix_evaluation`` (the methods compared, fixes re-simulated).
 - Measured data: ``discrepancy`` (emulators over (x, φ), detection, explanation).

@@ -6,6 +6,8 @@
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
     attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--design-n 256]
     attainment-lite fix --ice 1 --angle 13.5 --kp 0.05 --ki 1e-6 --kd 0 [--counterfactual angle_deg] [--verify 20]
+    attainment-lite predict --image photo.png --kp 0.5 --ki 1e-5 --kd 0 [--ice threshold|probability]
+                            [--method ridge|line] [--samples 64] [--json out.json]
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
     attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
 
@@ -160,6 +162,59 @@ def _fix(args) -> int:
     return 0 if fix.found else 1
 
 
+def _predict(args) -> int:
+    from pathlib import Path
+
+    from .space import X_AXES
+    from .validation import check_positive_int, check_real
+
+    gains = {}
+    for name in ("kp", "ki", "kd"):  # the gains inside the space's limits, before any model loads
+        spec = X_AXES[name]
+        gains[name] = check_real(getattr(args, name), f"--{name}", low=spec.low, high=spec.high, hint=spec.hint)
+    n_samples = check_positive_int(args.samples, "--samples")
+    if args.json is not None:
+        out = Path(args.json)
+        if out.suffix != ".json":
+            raise ValueError(f"--json must end in .json; got {out.name!r}")
+        if out.parent.exists() and not out.parent.is_dir():
+            raise ValueError(f"--json {out} lies below {out.parent}, which is a file, not a folder")
+    from . import physical_predictor
+
+    image, note = physical_predictor.read_image(args.image)
+    if note is not None:
+        print(f"note: {note}", file=sys.stderr)
+    predictor = physical_predictor.default_predictor(method=args.method, ice=args.ice, n_samples=n_samples)
+    row = predictor.predict(image, gains).iloc[0]
+    eta = predictor.eta
+    result = {
+        "ice": int(row["ice"]), "ice_probability": float(row["ice_probability"]),
+        "ice_value": float(row["ice_value"]), "angle_deg": float(row["angle_deg"]),
+        "angle_interval_deg": [float(row["angle_low_deg"]), float(row["angle_high_deg"])],
+        "p_hat": float(row["p_hat"]), "p_interval": [float(row["p_low"]), float(row["p_high"])],
+        "in_region": bool(row["in_region"]), "gains": gains, "method": args.method, "ice_reading": args.ice,
+        "note": note,
+    }
+    print(f"image: {args.image} (map: {args.method}, calibrated on {physical_predictor.CALIBRATION_K} "
+          f"labelled physical images)")
+    print(f"ice: {result['ice']} (the ice line reads {result['ice_value']:.2f}, ice at >= 0.5; "
+          f"P[ice | image] = {result['ice_probability']:.2f})")
+    low, high = result["angle_interval_deg"]
+    print(f"angle: {result['angle_deg']:.1f}° (90 % interval {low:.1f}–{high:.1f}°)")
+    used = "P[ice | image]" if args.ice == "probability" else f"ice = {result['ice']}"
+    print(f"p̂ = {result['p_hat']:.3f} with {used} (5–95 % over the angle's uncertainty: "
+          f"{result['p_interval'][0]:.3f}–{result['p_interval'][1]:.3f})")
+    where = "inside" if result["in_region"] else "outside"
+    print(f"gains kp = {gains['kp']:g}, ki = {gains['ki']:g}, kd = {gains['kd']:g}: {where} the attainment "
+          f"region (p̂ {'>=' if result['in_region'] else '<'} η = {eta:g})")
+    if args.json is not None:
+        from .atomic import atomic_write_text
+
+        atomic_write_text(args.json, json.dumps(result, indent=2) + "\n")
+        print(f"-> {args.json}")
+    return 0
+
+
 def _data(args) -> int:
     from .datasets import DATASETS, make_dataset
 
@@ -248,6 +303,18 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--seed", type=int, default=0, help="seed of the model fit, the search and the re-simulation")
     f.add_argument("--n-jobs", type=int, default=2, help="local worker processes of the re-simulation")
     f.set_defaults(func=_fix)
+
+    p = sub.add_parser("predict", help="p̂ and the region's verdict from a physical camera image and the gains")
+    p.add_argument("--image", required=True, help="RGB picture of the ramp (PNG, JPEG; square, resized to 64×64)")
+    for gain in ("kp", "ki", "kd"):
+        p.add_argument(f"--{gain}", type=float, required=True)
+    p.add_argument("--ice", default="threshold", choices=("threshold", "probability"),
+                   help="read ice as 0/1 (the ice line at 0.5) or as P[ice | image] mixing both predictions")
+    p.add_argument("--method", default="ridge", choices=("ridge", "line"),
+                   help="the angle's map: ridge on all latents, or the paper's line on the angle latent")
+    p.add_argument("--samples", type=int, default=64, help="angles drawn around the mapped one (1: none)")
+    p.add_argument("--json", default=None, help="also write the result as JSON to this file")
+    p.set_defaults(func=_predict)
 
     d = sub.add_parser("data", help="regenerate committed data sets under data/")
     d.add_argument("names", nargs="*", help="data sets (default: all)")

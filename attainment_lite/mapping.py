@@ -87,7 +87,8 @@ class LinearFeatureMap(TransformerMixin, BaseEstimator):
         lines = []
         for name, a, b in zip(self.feature_names_, self.coef_, self.intercept_):
             sign = "−" if b < 0 else "+"
-            lines.append(f"{name} = {a:.{decimals}f}·x {sign} {abs(b):.{decimals}f}")
+            slope = f"{a:.{decimals}f}".replace("-", "−")
+            lines.append(f"{name} = {slope}·x {sign} {abs(b):.{decimals}f}")
         return lines
 
     def __sklearn_tags__(self):

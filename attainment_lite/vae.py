@@ -280,21 +280,34 @@ def train_vae(images, *, epochs: int, batch_size: int = 64, lr: float = 1e-3, se
     return model, pd.DataFrame(rows, columns=["epoch", "beta", "loss", "recon", "kl", "seconds"])
 
 
+#: Below this many images, :func:`encode` runs on one thread.
+SMALL_BATCH = 16
+
+
 @torch.no_grad()
 def encode(model: BetaVAE, images, batch_size: int = 256, *, return_logvar: bool = False):
     """Posterior means (n, latent_dim) of ``images``, in eval mode (deterministic).
 
-    With ``return_logvar=True`` also the posterior log-variances.
+    With ``return_logvar=True`` also the posterior log-variances. A batch of fewer than
+    :data:`SMALL_BATCH` images is encoded on one thread: waking the other threads costs
+    more than their share of so little work (on a busy two-core machine, 5 ms against
+    about 100 ms for one image).
     """
     data = _as_uint8_or_unit(images)
     model.eval()
     dev = _model_device(model)
     mus, lvs = [], []
-    for i in range(0, len(data), int(batch_size)):
-        x = _to_tensor(torch.from_numpy(np.ascontiguousarray(data[i:i + batch_size])).to(dev))
-        mu, lv = model.encode_stats(x)
-        mus.append(mu.cpu().numpy())
-        lvs.append(lv.cpu().numpy())
+    threads = torch.get_num_threads()
+    if len(data) < SMALL_BATCH:
+        torch.set_num_threads(1)
+    try:
+        for i in range(0, len(data), int(batch_size)):
+            x = _to_tensor(torch.from_numpy(np.ascontiguousarray(data[i:i + batch_size])).to(dev))
+            mu, lv = model.encode_stats(x)
+            mus.append(mu.cpu().numpy())
+            lvs.append(lv.cpu().numpy())
+    finally:
+        torch.set_num_threads(threads)
     mu = np.concatenate(mus).astype(np.float64)
     return (mu, np.concatenate(lvs).astype(np.float64)) if return_logvar else mu
 

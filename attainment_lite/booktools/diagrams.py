@@ -26,7 +26,7 @@ STAGES = (
     Stage("simulation", "Simulation", "PyBullet Husky, ramp, ice;\nPID trials → trials table", (0.15, 0.76)),
     Stage("features", "Beta-VAE features", "camera images → latents\n→ chosen z = (ice, angle)", (0.15, 0.22)),
     Stage("regions", "Attainment regions", "GP p̂(z, θ) → region\n{x : p̂(x) ≥ η}", (0.50, 0.76)),
-    Stage("mapping", "Sim → physical", "4 physical images\n→ linear map of z", (0.50, 0.22)),
+    Stage("mapping", "Sim → physical", "labelled physical images\n→ map of z → p̂", (0.50, 0.22)),
     Stage("measured", "Measured data", "what the sim gets wrong,\nnamed cause, extended sim", (0.85, 0.76)),
     Stage("fixes", "Fixes", "adaptive (θ only),\ncounterfactual (z only)", (0.85, 0.22)),
 )
