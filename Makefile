@@ -34,11 +34,11 @@ $(MATHJAX)/tex-chtml.js:
 browser:
 	@command -v chromium >/dev/null || { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; }
 
-# The whole book, every chapter executed at full size (--all: also the chapters whose source
-# is unchanged, since the package they run may have changed); fails on any cell error or warning.
+# The whole book: every chapter executed at full size by papermill in the order of _toc.yml
+# (the scorecard reads the chapters before it), then the HTML from the executed notebooks;
+# fails on any cell error or Sphinx warning. `make book CHAPTER=mapping` re-executes one.
 book: venv vendor
-	$(BIN)/jupyter-book build . --all --builder html -W -n --keep-going
-	@test -f _build/html/index.html && echo "book: _build/html/index.html"
+	$(BIN)/python -m attainment_lite.booktools.build $(if $(CHAPTER),--chapter $(CHAPTER))
 
 # Unit tests, then every chapter of _toc.yml via papermill at CI sizes, then the
 # HTML book from those notebooks, then every page in headless Chromium.

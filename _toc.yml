@@ -9,3 +9,4 @@ chapters:
   - file: book/fixes
   - file: book/mapping
   - file: book/measured
+  - file: book/reproduction

@@ -74,7 +74,8 @@ def _check_images(images) -> np.ndarray:
     return x
 
 
-def _check_gains(gains, n: int) -> pd.DataFrame:
+def _check_gains(gains, n: int) -> np.ndarray:
+    """The gains as an (n, 3) float array (kp, ki, kd), one row broadcast to n; each value checked."""
     from .space import X_AXES
     from .validation import check_real
 
@@ -85,15 +86,20 @@ def _check_gains(gains, n: int) -> pd.DataFrame:
     missing = [c for c in GAIN_AXES if c not in gains.columns]
     if missing:
         raise ValueError(f"gains lacks column(s) {missing}")
-    if len(gains) == 1 and n > 1:
-        gains = pd.concat([gains] * n, ignore_index=True)
-    if len(gains) != n:
+    if len(gains) not in (1, n):
         raise ValueError(f"gains has {len(gains)} rows for {n} images; give one row, or one per image")
+    columns = []
     for name in GAIN_AXES:
         spec = X_AXES[name]
-        for row, value in enumerate(gains[name]):
-            check_real(value, f"gains {name!r} (row {row})", low=spec.low, high=spec.high, hint=spec.hint)
-    return gains[list(GAIN_AXES)].reset_index(drop=True).astype(float)
+        values = gains[name].to_numpy()
+        as_float = values.astype(float) if values.dtype.kind in "iuf" else None
+        if as_float is None or not (np.isfinite(as_float).all() and (as_float >= spec.low).all()
+                                    and (as_float <= spec.high).all()):
+            for row, value in enumerate(values.tolist()):  # name the first bad value, with the field's own message
+                check_real(value, f"gains {name!r} (row {row})", low=spec.low, high=spec.high, hint=spec.hint)
+        columns.append(as_float)
+    out = np.column_stack(columns)
+    return np.repeat(out, n, axis=0) if len(out) == 1 and n > 1 else out
 
 
 class PhysicalPredictor:
@@ -132,13 +138,12 @@ class PhysicalPredictor:
 
         out = self.feature_map.transform(encode(self.encoder_model, _check_images(images)))
         half = 1.6449 * self.feature_map.angle_sd_
-        out["angle_low_deg"] = np.clip(out["angle_deg"] - half, 0.0, 30.0)
-        out["angle_high_deg"] = np.clip(out["angle_deg"] + half, 0.0, 30.0)
-        return out
+        angle = out["angle_deg"].to_numpy()
+        return out.assign(angle_low_deg=np.clip(angle - half, 0.0, 30.0), angle_high_deg=np.clip(angle + half, 0.0, 30.0))
 
     def predict(self, images, gains) -> pd.DataFrame:
-        """One row per image (or per row of gains, for one image): its features, p̂ (averaged over the angle's uncertainty), the 5–95 % range
-        of p̂ across the drawn angles, and ``in_region`` (p̂ ≥ η)."""
+        """One row per image (or per row of gains, for one image): its features, p̂ (averaged over the
+        angle's uncertainty), the 5–95 % range of p̂ across the drawn angles, and ``in_region`` (p̂ ≥ η)."""
         feats = self.features(images)
         return self.predict_from_features(feats, gains)
 
@@ -155,17 +160,16 @@ class PhysicalPredictor:
         angles = np.clip(feats["angle_deg"].to_numpy()[:, None] + self.feature_map.angle_sd_ * draws[None, :],
                          0.0, 30.0)
         ice = feats["ice_probability" if self.ice == "probability" else "ice"].to_numpy(dtype=float)
-        X = pd.DataFrame({"ice": np.repeat(ice, m), "angle_deg": angles.ravel()})
-        for name in GAIN_AXES:
-            X[name] = np.repeat(gains[name].to_numpy(), m)
+        g = gains  # (n, 3): kp, ki, kd
+        X = pd.DataFrame(np.column_stack([np.repeat(ice, m), angles.ravel(), np.repeat(g, m, axis=0)]),
+                         columns=["ice", "angle_deg", *GAIN_AXES])
         p = self.performance_model.predict_success(X, ice="probability" if self.ice == "probability" else "binary")
-        p = p.reshape(n, m)
-        out = feats.copy()
-        for name in GAIN_AXES:
-            out[name] = gains[name].to_numpy()
-        out["p_hat"] = p.mean(axis=1)
-        out["p_low"], out["p_high"] = np.quantile(p, 0.05, axis=1), np.quantile(p, 0.95, axis=1)
-        out["in_region"] = out["p_hat"] >= self.eta
+        p = np.asarray(p).reshape(n, m)
+        p_hat = p.mean(axis=1)
+        extra = pd.DataFrame({**{name: g[:, j] for j, name in enumerate(GAIN_AXES)}, "p_hat": p_hat,
+                              "p_low": np.quantile(p, 0.05, axis=1), "p_high": np.quantile(p, 0.95, axis=1),
+                              "in_region": p_hat >= self.eta})
+        out = pd.concat([feats.reset_index(drop=True), extra], axis=1)
         return out
 
 

@@ -17,8 +17,9 @@ held-out images. Read-outs (all on the committed VAE's chosen latents):
   GP at the true features; also the other readings;
 - ``ms_per_image``: encode + map + predict for one image at a time (median of
   :data:`N_TIMED` calls, after a warm-up), and batched;
-- ``ablation``: the four-image map's and the best line's angle MAE with each part of
-  the domain alone (camera pose, sensor, light, surfaces).
+- ``ablation``: the four-image map's, a least-squares line's and ridge's angle MAE on
+  the simulated domain, with each part of the physical domain alone (camera pose,
+  sensor, light, surfaces), and with all of them.
 
 ``ATTAINMENT_BENCH_QUICK=1``: small sizes.
 """
@@ -56,6 +57,7 @@ def _ablation(model, ice, angle, factors, four) -> list[dict]:
     c, n = PhysicalCamera(), PhysicalCamera.neutral()
     s, ns = PhysicalScene(), PhysicalScene.neutral()
     parts = {
+        "none (the simulated domain)": (ns, n),
         "camera pose": (ns, replace(n, height_m=c.height_m, pitch_deg=c.pitch_deg, fov_deg=c.fov_deg)),
         "sensor": (ns, replace(c, height_m=n.height_m, pitch_deg=n.pitch_deg, fov_deg=n.fov_deg)),
         "light": (replace(ns, light_direction=s.light_direction, light_colour=s.light_colour, shadows=True), n),

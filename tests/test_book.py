@@ -119,3 +119,36 @@ def test_every_page_loads_in_chromium_without_errors(built_book, served):
             problems += [f"{rel}: {e}" for e in errors]
         browser.close()
     assert not problems, "\n".join(problems)
+
+
+@pytest.mark.book
+def test_the_scorecard_page_shows_every_claim_with_its_verdict(built_book, served):
+    """The reproduction scorecard as a reader sees it: one table row per claim, each with a coloured verdict,
+    and the totals in the prose; a screenshot of the table is kept beside the pages'."""
+    from playwright.sync_api import sync_playwright
+
+    from attainment_lite.booktools.scorecard import ROWS, VERDICTS
+
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(
+            executable_path=CHROMIUM,
+            args=["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"],
+        )
+        page = browser.new_page(viewport={"width": 1400, "height": 900})
+        page.goto(f"{served}/book/reproduction.html", wait_until="networkidle")
+        table = page.locator("table.scorecard")
+        assert table.count() == 1, "the scorecard page has no table.scorecard"
+        rows = table.locator("tbody tr")
+        assert rows.count() == len(ROWS)
+        headers = [h.strip() for h in table.locator("thead th").all_inner_texts()]
+        verdict_col = headers.index("verdict")
+        for i in range(rows.count()):
+            cell = rows.nth(i).locator("td").nth(verdict_col)
+            assert cell.inner_text().strip() in VERDICTS
+            colour = cell.evaluate("c => getComputedStyle(c).backgroundColor")
+            assert colour not in ("rgba(0, 0, 0, 0)", "transparent"), f"row {i}: the verdict is not coloured"
+        text = page.locator("main").inner_text()
+        assert "agree independently" in text and "agree by construction" in text
+        table.screenshot(path=str(SCREENSHOTS / "scorecard_table.png"))
+        browser.close()
