@@ -150,5 +150,6 @@ def test_the_scorecard_page_shows_every_claim_with_its_verdict(built_book, serve
             assert colour not in ("rgba(0, 0, 0, 0)", "transparent"), f"row {i}: the verdict is not coloured"
         text = page.locator("main").inner_text()
         assert "agree independently" in text and "agree by construction" in text
+        page.add_style_tag(content=".skip-link, .bd-header, .header-article { display: none !important; }")
         table.screenshot(path=str(SCREENSHOTS / "scorecard_table.png"))
         browser.close()

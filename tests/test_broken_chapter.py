@@ -29,6 +29,9 @@ def broken_book(tmp_path):
     (tmp_path / "_toc.yml").write_text("format: jb-book\nroot: book/intro\n")
     (tmp_path / "book").mkdir()
     text = (ROOT / "book" / "intro.md").read_text()
+    # The intro's pointer to the scorecard names a chapter this one-chapter copy lacks.
+    start = text.index(":::{tip}")
+    text = text[:start] + text[text.index(":::\n", start + 8) + 4:]
     (tmp_path / "book" / "intro.md").write_text(text.replace("## Summary", BROKEN_CELL + "\n## Summary", 1))
     return tmp_path
 

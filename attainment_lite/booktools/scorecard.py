@@ -90,7 +90,7 @@ class Row:
             raise ValueError(f"row {self.name!r}: a row that does not agree says why (reason)")
 
 
-_BUILT = "a constant chosen so that the paper's worked cases hold (the simulation chapter's box)"
+_BUILT = "constants chosen so that the paper's cases hold (simulation chapter)"
 
 #: The scorecard, in the paper's order.
 ROWS: tuple[Row, ...] = (
@@ -99,10 +99,10 @@ ROWS: tuple[Row, ...] = (
     Row("Ice shrinks the region (lower success from 10° on)", "shown in its region figures", "claim 1", "simulation",
         "ice_bins_violating", "== 0", "independent", "agrees", fmt="{:.0f}", unit=" bins against"),
     Row("A Kp band without ice (too little or too much Kp fails)", "shown in its region figures", "claim 2", "simulation",
-        "kp_band_p_low", "< 0.01", "by construction", "agrees", "the low end rests on the torque limit, " + _BUILT,
+        "kp_band_p_low", "< 0.01", "by construction", "agrees", "the low end rests on the torque limit: " + _BUILT,
         fmt="{:.2g}", unit=" (p, lowest Kp bin)"),
     Row("On ice, large Kp is detrimental", "shown in its region figures", "claim 2", "simulation", "ice_high_kp_slope", "< 0",
-        "by construction", "agrees", "the rotor inertia sets where a slipping side rings, " + _BUILT,
+        "by construction", "agrees", "the rotor inertia sets where a slipping side rings: " + _BUILT,
         fmt="{:.2f}", unit=" (logistic slope)"),
     Row("Without ice, a steepness limit towards 30°", "shown in its region figures", "claim 1", "simulation", "steep_no_ice_rate",
         "<= 0.15", "independent", "agrees", fmt="{:.2f}", unit=" (success, 27–30°)"),
@@ -122,18 +122,17 @@ ROWS: tuple[Row, ...] = (
         "agrees", fmt="{:.2f}", unit=" (angle slope)"),
     Row("The four-image map reads physical images", "used for the physical robot", "claim 4", "mapping",
         "angle_mae_four", "<= 3", "independent", "disagrees",
-        "two images fix a line the angle latent does not follow (already on simulated images), and this "
-        "book's physical camera moves the angle into other latents; ridge on all latents from 32 images "
-        "reads it (the mapping chapter)", fmt="{:.1f}", unit="° MAE"),
+        "two images fix a line the angle latent does not follow, even on simulated images; the physical "
+        "camera moves the angle into other latents (mapping chapter)", fmt="{:.1f}", unit="° MAE"),
     Row("The failing case: ice, 13.5°, Kp = 0.05", "p̂ = 0.52", "claim 5", "fixes", "adaptive_p_before",
         "in [0.37, 0.67]", "independent", "disagrees",
         "this model is sure of the failure; the paper's GP regression on 0/1 is smoother", fmt="{:.2f}"),
     Row("Its adaptive fix", "θ* = (0.5, 1e-5, 0)", "claim 5", "fixes", "adaptive_kp", "in [0.3, 0.7]",
-        "by construction", "agrees", "Kp = 0.5 climbing 13.5° on ice is " + _BUILT, fmt="{:.2f}", unit=" (Kp)"),
+        "by construction", "agrees", "Kp = 0.5 climbing 13.5° on ice: " + _BUILT, fmt="{:.2f}", unit=" (Kp)"),
     Row("θ* is inside the region", "p̂ = 0.802", "claim 5", "fixes", "p_paper_theta", ">= 0.8", "by construction",
         "agrees", _BUILT, fmt="{:.2f}"),
     Row("The fix works on the robot", "3 of 3 trials", "claim 5", "fixes", "adaptive_resim_rate", ">= 0.8",
-        "by construction", "agrees", "re-simulated, not on a robot; that Kp ≈ 0.5 climbs 13.5° on ice is " + _BUILT,
+        "by construction", "agrees", "re-simulated, not on a robot; Kp ≈ 0.5 climbing 13.5° on ice: " + _BUILT,
         fmt="{:.0%}", unit=" re-simulated"),
     Row("Too much gain: Kp 1.3 fails, 0.8 works", "1.3 → 0.8", "its no-ice case", "fixes", "p_kp_08_no_ice", ">= 0.8",
         "by construction", "agrees", "the case's angle is chosen so that it exists (the fixes chapter)",
