@@ -13,8 +13,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from .metrics import wilson_interval
+
 __all__ = [
-    "wilson_interval",
     "success_by_bin",
     "ice_versus_no_ice",
     "trend_test",
@@ -24,17 +25,6 @@ __all__ = [
     "effect_signatures",
     "holds",
 ]
-
-
-def wilson_interval(successes, n, level: float = 0.95):
-    """Wilson score interval of a binomial proportion (arrays allowed)."""
-    successes, n = np.asarray(successes, float), np.asarray(n, float)
-    z = stats.norm.ppf(0.5 + level / 2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        p = successes / n
-        centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
-        half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
-    return centre - half, centre + half
 
 
 def _require(trials: pd.DataFrame, columns):
