@@ -4,8 +4,9 @@ Cases are drawn from seeds that the tests do not use (the bench's own SeedSequen
 each simulates n = 150 measured trials from a twin. For every named case the gain is
 measured as ``attainment-lite diagnose`` measures it (:func:`attainment_lite.discrepancy.gain`:
 φ̂ on 100 trials, the other 50 held out), with :data:`GAIN_DESIGN_N` re-simulated trials
-(the CLI's default is 256; 128 halves the bench's time, and the nominal model it is
-compared with is fitted to the same 128 points). ``ATTAINMENT_BENCH_QUICK=1`` runs
+(the CLI's default, 256: at 128, which halves the bench's time, the extended model beat
+the nominal one in 26 of 30 named cases; at 256, in 30 of 30 (``bench_gain``, the same
+cases)). ``ATTAINMENT_BENCH_QUICK=1`` runs
 6 + 6 cases for development; the closing figures come from the full 30 + 30.
 """
 
@@ -22,7 +23,7 @@ from attainment_lite.discrepancy.cases import draw_case, simulate_case
 
 BENCH_SEED = 20261215  # not a seed the tests draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
-GAIN_DESIGN_N = 128
+GAIN_DESIGN_N = 256
 
 
 def run() -> dict:
