@@ -130,8 +130,6 @@ class PhysicalFeatureMap(TransformerMixin, BaseEstimator):
 
     def fit(self, z, factors: pd.DataFrame) -> "PhysicalFeatureMap":
         """Calibrate on latents ``z`` of physical images whose ``factors`` (ice, angle_deg) are known."""
-        from sklearn.linear_model import LogisticRegression
-
         from .validation import check_real
 
         if self.method not in MAP_METHODS:
@@ -145,15 +143,13 @@ class PhysicalFeatureMap(TransformerMixin, BaseEstimator):
         need = 4 if self.method == "line" else 6
         if len(z) < need:
             raise ValueError(f"method {self.method!r} needs at least {need} calibration images; got {len(z)}")
-        self.ice_line_ = LinearFeatureMap(["ice"]).fit(z[:, [self.ice_latent]], ice[:, None].astype(float))
-        self.ice_logistic_ = LogisticRegression(C=float(self.ice_prior_c)).fit(z[:, [self.ice_latent]], ice)
+        ice_line = LinearFeatureMap(["ice"]).fit(z[:, [self.ice_latent]], ice[:, None].astype(float))
         if self.method == "line":
-            self.angle_line_ = LinearFeatureMap(["angle_deg"]).fit(z[:, [self.angle_latent]], angle[:, None])
-            resid = angle - self.angle_line_.transform(z[:, [self.angle_latent]])[:, 0]
-            self.angle_sd_ = float(np.sqrt(np.sum(resid ** 2) / max(len(z) - 2, 1)))
+            angle_line = LinearFeatureMap(["angle_deg"]).fit(z[:, [self.angle_latent]], angle[:, None])
+            self._set_lines(ice_line, angle_line, z, ice, angle)
         else:
+            self._set_lines(ice_line, None, z, ice, angle)
             self._fit_ridge(z, ice, angle)
-        self.n_features_in_ = z.shape[1]
         return self
 
     def _fit_ridge(self, z, ice, angle) -> None:
@@ -164,14 +160,16 @@ class PhysicalFeatureMap(TransformerMixin, BaseEstimator):
         best = int(np.flatnonzero(alphas == self.angle_ridge_.alpha_)[0])
         self.angle_sd_ = float(np.sqrt(self.angle_ridge_.cv_results_[:, best].mean()))
 
-    def _set_lines(self, ice_line: LinearFeatureMap, angle_line: LinearFeatureMap, z, ice, angle) -> None:
-        """Install two lines fitted elsewhere (the four-image construction) and their residual spread."""
+    def _set_lines(self, ice_line: LinearFeatureMap, angle_line: LinearFeatureMap | None, z, ice, angle) -> None:
+        """Install the ice line (and the angle line, with its residual spread on ``z``) and P[ice | image]."""
         from sklearn.linear_model import LogisticRegression
 
-        self.ice_line_, self.angle_line_ = ice_line, angle_line
+        self.ice_line_ = ice_line
         self.ice_logistic_ = LogisticRegression(C=float(self.ice_prior_c)).fit(z[:, [self.ice_latent]], ice)
-        resid = angle - angle_line.transform(z[:, [self.angle_latent]])[:, 0]
-        self.angle_sd_ = float(np.sqrt(np.sum(resid ** 2) / max(len(z) - 2, 1)))
+        if angle_line is not None:
+            self.angle_line_ = angle_line
+            resid = angle - angle_line.transform(z[:, [self.angle_latent]])[:, 0]
+            self.angle_sd_ = float(np.sqrt(np.sum(resid ** 2) / max(len(z) - 2, 1)))
         self.n_features_in_ = z.shape[1]
 
     # -- reading -------------------------------------------------------------------------------

@@ -159,9 +159,7 @@ def _glued_numbers(nb) -> tuple[dict, dict]:
             continue
         if name.endswith(EXPECT_SUFFIX):
             expects[name[: -len(EXPECT_SUFFIX)]] = value
-        elif isinstance(value, (int, float)) and not isinstance(value, bool):
-            numbers[name] = float(value)
-        elif isinstance(value, bool):
+        elif isinstance(value, (int, float)):  # a bool is an int: 0 or 1
             numbers[name] = float(value)
     return numbers, expects
 
