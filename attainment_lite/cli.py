@@ -120,12 +120,15 @@ def _diagnose(args) -> int:
     measured = load_measured(args.measured)
     emulators = load_emulators()
     report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed)
-    if args.gain and report["verdict"] == "explained":
+    pair = report.get("pair")
+    named = report["effect"] if report["verdict"] == "explained" else (
+        pair["effects"] if pair is not None and pair["named"] else None)
+    if args.gain and named is not None:
         from .discrepancy import gain
 
-        print(f"measuring the gain: re-simulating {args.design_n} trials with {report['effect']} ...",
-              file=sys.stderr)
-        report["gain"] = gain(measured, emulators, report["effect"], n_design=args.design_n, seed=args.seed,
+        print(f"measuring the gain: re-simulating {args.design_n} trials with "
+              f"{named if isinstance(named, str) else ' and '.join(named)} ...", file=sys.stderr)
+        report["gain"] = gain(measured, emulators, named, n_design=args.design_n, seed=args.seed,
                               n_boot=args.n_boot, n_jobs=args.n_jobs, progress=True)
     print(report_text(report))
     if args.json is not None:

@@ -17,41 +17,7 @@ from attainment_lite.designs import sobol_design
 from attainment_lite.discrepancy import detect, explain, fit_effects
 from attainment_lite.space import AXES
 
-# effect -> (nominal φ, prior); each acts in its own part of X (its signature)
-EFFECTS = {
-    "steep": (0.0, (-4.0, 4.0)),   # shifts the angle edge, without ice only
-    "gain": (0.0, (-2.0, 2.0)),    # moves success at high gains only (Kp > 1)
-    "slip": (0.0, (-3.0, 3.0)),    # moves success on ice only
-}
-
-
-def _logit(X: pd.DataFrame, effects: dict) -> np.ndarray:
-    """The 'simulator': success falls with angle, rises with Kp, falls on ice; effects act locally."""
-    angle, kp, ice = (X[c].to_numpy(float) for c in ("angle_deg", "kp", "ice"))
-    base = 0.6 * (18 - angle) + 3.0 * (kp - 0.3) - 4.0 * ice
-    return (base - 0.6 * effects.get("steep", 0.0) * (ice == 0)
-            - effects.get("gain", 0.0) * special.expit((kp - 1.0) / 0.05)
-            - effects.get("slip", 0.0) * (ice == 1))
-
-
-class AnalyticEmulators:
-    """The interface of EffectEmulators, with exact probabilities."""
-
-    def __init__(self):
-        self.grids_ = {e: np.linspace(*prior, 9) for e, (_, prior) in EFFECTS.items()}
-        self.nominal_values_ = {e: nominal for e, (nominal, _) in EFFECTS.items()}
-
-    def nominal_p(self, X):
-        return np.clip(special.expit(_logit(X, {})), 1e-6, 1 - 1e-6)
-
-    def p_matrix(self, X, effect, phis):
-        return np.vstack([np.clip(special.expit(_logit(X, {effect: phi})), 1e-6, 1 - 1e-6) for phi in phis])
-
-
-def _measured(n: int, seed: int, shifts: dict | None = None) -> pd.DataFrame:
-    X = sobol_design(n, seed=seed)[list(AXES)]
-    p = special.expit(_logit(X, shifts or {}))
-    return X.assign(success=np.random.default_rng(seed).random(n) < p)
+from analytic_emulators import EFFECTS, AnalyticEmulators, true_logit, draw_measured
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +27,7 @@ def emulators():
 
 @pytest.mark.parametrize("effect, phi", [("steep", 3.0), ("gain", -1.5), ("slip", 2.5)])
 def test_a_hidden_effect_is_named_with_its_value_in_the_interval(emulators, effect, phi):
-    measured = _measured(300, seed=11, shifts={effect: phi})
+    measured = draw_measured(300, seed=11, shifts={effect: phi})
     report = explain(measured, emulators, n_boot=500, seed=0)
     assert report["verdict"] == "explained", report["reason"]
     assert report["effect"] == effect
@@ -71,7 +37,7 @@ def test_a_hidden_effect_is_named_with_its_value_in_the_interval(emulators, effe
 
 def test_nominal_data_gives_no_discrepancy_at_about_the_stated_level(emulators):
     """False alarms over 40 nominal data sets: at α = 0.05 expect 2; 6 or more has probability < 0.05."""
-    alarms = sum(detect(_measured(150, seed=100 + k), emulators, n_boot=300, seed=k)["p_value"] < 0.05
+    alarms = sum(detect(draw_measured(150, seed=100 + k), emulators, n_boot=300, seed=k)["p_value"] < 0.05
                  for k in range(40))
     assert alarms <= 5
 
@@ -79,14 +45,14 @@ def test_nominal_data_gives_no_discrepancy_at_about_the_stated_level(emulators):
 def test_an_effect_outside_the_catalogue_gets_no_confident_wrong_name(emulators):
     """A sharp drop at high Ki, which no effect of this catalogue produces, is not given a confident name."""
     X = sobol_design(300, seed=5)[list(AXES)]
-    p = special.expit(_logit(X, {}) - 8.0 * (X["ki"].to_numpy() > 0.025))
+    p = special.expit(true_logit(X, {}) - 8.0 * (X["ki"].to_numpy() > 0.025))
     measured = X.assign(success=np.random.default_rng(5).random(300) < p)
     report = explain(measured, emulators, n_boot=500, seed=0)
     assert report["verdict"] in ("unexplained", "ambiguous"), report["reason"]
 
 
 def test_candidates_are_ranked_by_evidence_with_intervals_inside_the_prior(emulators):
-    table = fit_effects(_measured(200, seed=3, shifts={"steep": -3.0}), emulators)
+    table = fit_effects(draw_measured(200, seed=3, shifts={"steep": -3.0}), emulators)
     assert table["effect"].iloc[0] == "steep" and list(table["log_bf"]) == sorted(table["log_bf"], reverse=True)
     for row in table.itertuples():
         lo, hi = EFFECTS[row.effect][1]
@@ -94,7 +60,7 @@ def test_candidates_are_ranked_by_evidence_with_intervals_inside_the_prior(emula
 
 
 def test_detection_reports_where_measured_and_simulated_rates_differ(emulators):
-    result = detect(_measured(300, seed=2, shifts={"steep": 4.0}), emulators, n_boot=300)
+    result = detect(draw_measured(300, seed=2, shifts={"steep": 4.0}), emulators, n_boot=300)
     cells = result["cells"]
     assert result["p_value"] < 0.05 and cells["n"].sum() == 300
     worst = cells.sort_values("p_value").iloc[0]
@@ -107,7 +73,7 @@ def test_the_json_report_keeps_the_keys_other_tools_read(emulators):
 
     from attainment_lite.discrepancy.report import report_json, report_text
 
-    report = explain(_measured(200, seed=4, shifts={"slip": 2.5}), emulators, n_boot=300)
+    report = explain(draw_measured(200, seed=4, shifts={"slip": 2.5}), emulators, n_boot=300)
     data = json.loads(report_json(report))
     assert {"verdict", "effect", "phi", "phi_interval", "p_value", "candidates", "gain", "n_trials"} <= set(data)
     assert {"effect", "phi", "loglik_gain"} <= set(data["candidates"][0])
@@ -138,7 +104,7 @@ def test_diagnose_prints_the_verdict_and_writes_the_json(tmp_path, monkeypatch, 
     monkeypatch.setattr(discrepancy, "load_emulators", lambda: emulators)
     monkeypatch.setattr(discrepancy, "gain", fake_gain)
     path = tmp_path / "measured.csv"
-    _measured(200, seed=6, shifts={"steep": 3.0}).to_csv(path, index=False)
+    draw_measured(200, seed=6, shifts={"steep": 3.0}).to_csv(path, index=False)
     assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.json"), "--n-boot", "300",
                      "--design-n", "64"]) == 0
     out = capsys.readouterr().out
@@ -160,7 +126,7 @@ def test_diagnose_prints_the_verdict_and_writes_the_json(tmp_path, monkeypatch, 
 def test_likelihood_profiles_are_zero_at_the_nominal_value_and_peak_at_the_fit(emulators):
     from attainment_lite.discrepancy.likelihood import likelihood_profiles
 
-    measured = _measured(300, seed=21, shifts={"steep": 3.0})
+    measured = draw_measured(300, seed=21, shifts={"steep": 3.0})
     profiles = likelihood_profiles(measured, emulators)
     assert set(profiles["effect"]) == set(EFFECTS)
     for effect, (nominal, _) in EFFECTS.items():
@@ -180,7 +146,7 @@ def test_the_diagnosis_figures_draw_one_panel_per_ice_state_effect_and_model(emu
 
     from attainment_lite.discrepancy import figures
     from attainment_lite.discrepancy.likelihood import likelihood_profiles
-    measured = _measured(300, seed=22, shifts={"steep": 3.0})
+    measured = draw_measured(300, seed=22, shifts={"steep": 3.0})
     report = explain(measured, emulators, n_boot=200)
     cells = report["detection"]["cells"]
     axes = figures.plot_discrepancy_cells(cells)

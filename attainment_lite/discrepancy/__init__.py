@@ -5,13 +5,17 @@ Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnos
 - :mod:`~attainment_lite.discrepancy.emulator`: p̂(x | effect, φ) from the committed
   emulator runs, fitted once and cached;
 - :mod:`~attainment_lite.discrepancy.likelihood`: Bernoulli log-likelihoods;
+- :mod:`~attainment_lite.discrepancy.evidence`: the margins a name needs, the posterior over φ
+  and its intervals, the goodness of fit after extension;
 - :mod:`~attainment_lite.discrepancy.reasons`: P(failure reason | x, effect, φ) from the emulator runs,
   and the check of the measured failures' reasons under each candidate (success alone cannot separate some causes);
 - :mod:`~attainment_lite.discrepancy.detect`: the test of "measured = nominal simulator",
   and where they differ;
 - :mod:`~attainment_lite.discrepancy.explain`: each effect's φ fitted, compared by Bayes
   factors and held-out likelihood, and a verdict that names a cause only with a margin;
-- :mod:`~attainment_lite.discrepancy.extension`: the simulator extended by the named effect,
+- :mod:`~attainment_lite.discrepancy.pairs`: two effects fitted at once (probit shifts added),
+  named only with the same margins over the best single effect;
+- :mod:`~attainment_lite.discrepancy.extension`: the simulator extended by the named effect (or pair),
   re-simulated on the emulators' design and refitted;
 - :mod:`~attainment_lite.discrepancy.held_out`: the gain, measured on held-out measured trials
   against the nominal, correction (Kennedy–O'Hagan) and measured-only models;
@@ -26,10 +30,11 @@ from .emulator import EffectEmulators, load_emulators
 from .explain import VERDICTS, explain, fit_effects
 from .extension import Extension, extend
 from .held_out import gain
+from .pairs import explain_pair, fit_pairs
 from .power import power_curve, trials_needed
 from .reasons import ReasonModel, load_reason_model, reason_check, reason_log_likelihood
 
 __all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explain", "VERDICTS",
            "power_curve", "trials_needed",
-           "Extension", "extend", "gain",
+           "fit_pairs", "explain_pair", "Extension", "extend", "gain",
            "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check"]

@@ -29,55 +29,30 @@ limitation). Telling such causes apart needs other evidence than success, e.g. t
 failure reason or the camera's angle reading: when the measured table has the reasons,
 the report carries their check (:mod:`~attainment_lite.discrepancy.reasons`), which
 does not change the verdict.
+
+Pairs of effects are fitted at once too (:mod:`~attainment_lite.discrepancy.pairs`); a pair
+is named only with the same margins, over the best single effect among them, and then no
+single name stands.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.special import logsumexp
 
 from ..space import AXES
 from .detect import detect
+from .evidence import ALPHA, STRONG_LOG_BF, goodness_of_fit, posterior, widen_to_grid
 from .emulator import profile_matrices
 from .likelihood import log_likelihood, profile_log_likelihoods
+from .pairs import explain_pair
 from .reasons import load_reason_model, reason_check, reason_column
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain"]
 
-#: Level of the detection test and of the goodness-of-fit test after extension.
-ALPHA = 0.05
-#: log Bayes factor that counts as strong evidence (Kass & Raftery: a factor of 20, 2 ln BF ≥ 6).
-STRONG_LOG_BF = float(np.log(20.0))
 #: Every verdict :func:`explain` returns.
 VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained")
 _CREDIBLE = 0.90
-
-
-def _posterior(phi: np.ndarray, loglik: np.ndarray):
-    """Log evidence (uniform prior on [φ₀, φ_end]) and the posterior CDF, by the trapezoid rule."""
-    widths = np.diff(phi)
-    weights = np.zeros_like(phi)
-    weights[:-1] += widths / 2
-    weights[1:] += widths / 2
-    weights /= weights.sum()
-    log_post = loglik + np.log(weights)
-    log_evidence = float(logsumexp(log_post))
-    cdf = np.cumsum(np.exp(log_post - log_evidence))
-    return log_evidence, cdf
-
-
-def _widen_to_grid(low: float, high: float, grid: np.ndarray) -> tuple[float, float]:
-    """The credible interval widened outwards to the nearest emulated values of φ.
-
-    Between emulated values p̂ is interpolated, and the posterior cannot resolve φ more
-    finely than the interpolation is right: measured on hidden cases, the bare 90 %
-    interval covered the truth in 0.80 of them (a payload of 32 kg once fell outside a
-    bare 99 % interval of 35.8–40 kg, between the emulated 26 and 40 kg).
-    """
-    below, above = grid[grid <= low], grid[grid >= high]
-    return (float(below.max()) if below.size else float(grid[0]),
-            float(above.min()) if above.size else float(grid[-1]))
 
 
 def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) -> float:
@@ -108,9 +83,9 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
     for effect, prof in profiles.items():
         phi, P = prof["phi"], prof["p"]
         loglik = profile_log_likelihoods(y, P)
-        log_evidence, cdf = _posterior(phi, loglik)
+        log_evidence, cdf = posterior(phi, loglik)
         best = int(np.argmax(loglik))
-        low, high = _widen_to_grid(float(np.interp((1 - credible) / 2, cdf, phi)),
+        low, high = widen_to_grid(float(np.interp((1 - credible) / 2, cdf, phi)),
                                    float(np.interp((1 + credible) / 2, cdf, phi)), emulators.grids_[effect])
         rows.append({
             "effect": effect, "phi": float(phi[best]), "phi_low": low, "phi_high": high,
@@ -135,7 +110,7 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
 
 
 def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
-            credible: float = _CREDIBLE, profiles: dict | None = None) -> dict:
+            credible: float = _CREDIBLE, profiles: dict | None = None, pairs: bool = True) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
 
     Parameters
@@ -143,6 +118,9 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     profiles : dict, optional
         The effects' p̂ matrices from :func:`~attainment_lite.discrepancy.emulator.profile_matrices`
         at the measured points, reused when the caller has them.
+    pairs : bool, default True
+        When a discrepancy is detected, also fit every pair of effects at once
+        (:func:`~attainment_lite.discrepancy.pairs.explain_pair`).
 
     Returns
     -------
@@ -153,8 +131,11 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         (for ``ambiguous``), ``fit_after_p`` (goodness of fit of the best candidate),
         ``reason`` (the verdict in words), ``n_trials``, ``detection`` (the full result) and
         ``reason_check`` (:func:`~attainment_lite.discrepancy.reasons.reason_check` of the failures'
-        reasons at the candidates' φ̂, when the table has a reason column; None otherwise). The
-        verdict reads success only.
+        reasons at the candidates' φ̂, when the table has a reason column; None otherwise) and
+        ``pair`` (:func:`~attainment_lite.discrepancy.pairs.explain_pair`'s result when pairs were
+        tried, None otherwise; a named pair makes the verdict ``unexplained`` -- no *single* effect
+        explains the trials, a single name is withdrawn -- and leads its reason). The verdict reads
+        success only.
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
@@ -165,7 +146,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     report = {"verdict": None, "effect": None, "phi": None, "phi_interval": None,
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
               "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
-              "n_trials": int(len(y)), "detection": detection, "reason_check": None}
+              "n_trials": int(len(y)), "detection": detection, "reason_check": None, "pair": None}
     if reason_column(measured) is not None:
         report["reason_check"] = reason_check(measured, load_reason_model(), report["candidates"],
                                               n_boot=n_boot, seed=seed + 2, alpha=ALPHA)
@@ -173,11 +154,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         report.update(verdict="no_discrepancy", reason=(
             f"the measured outcomes are consistent with the nominal simulator (p = {detection['p_value']:.3g})"))
         return report
-    # Goodness of fit after extension: the deviance test under the best candidate at φ̂.
-    p_best = emulators.p_matrix(X, best.effect, [best.phi])[0]
-    rng = np.random.default_rng(seed + 1)
-    boot = -2 * log_likelihood(rng.random((n_boot, len(y))) < p_best, p_best)
-    fit_after_p = float((1 + np.sum(boot >= -2 * log_likelihood(y, p_best))) / (1 + n_boot))
+    fit_after_p = goodness_of_fit(y, emulators.p_matrix(X, best.effect, [best.phi])[0], n_boot=n_boot, seed=seed + 1)
     report["fit_after_p"] = fit_after_p
     if best.log_bf < STRONG_LOG_BF:
         report.update(verdict="unexplained", reason=(
@@ -201,4 +178,11 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           f"and {np.exp(best.log_bf - second.log_bf):.3g} over {second.effect}. The name is the "
                           "catalogued effect that reproduces the measurements: a cause outside the catalogue with "
                           "the same signature cannot be excluded"))
+    if pairs:
+        pair = explain_pair(measured, emulators, float(best.log_bf), profiles=profiles, n_boot=n_boot,
+                            seed=seed + 3, credible=credible)
+        report["pair"] = pair
+        if pair["named"]:  # a single name, if any, is withdrawn: one effect does not explain the trials
+            report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None,
+                          reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
     return report

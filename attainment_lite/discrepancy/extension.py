@@ -1,4 +1,4 @@
-"""Extend the simulator with a named effect: re-simulate a design in the twin's world and refit.
+"""Extend the simulator with a named effect (or a named pair): re-simulate a design in the twin's world and refit.
 
 The extended simulator is the nominal one with the effect at φ̂
 (:class:`attainment_lite.effects.Twin`). Its performance model is fitted, like the
@@ -22,22 +22,32 @@ __all__ = ["Extension", "extension_design", "extend"]
 
 @dataclass
 class Extension:
-    """A simulator extended by one effect, and the nominal one on the same design.
+    """A simulator extended by one effect (or two at once), and the nominal one on the same design.
 
     Attributes
     ----------
-    effect, phi : the effect switched on and its value φ
+    effects : {effect: φ}, the effects switched on
     trials : the extended simulator's trials on the design (the trials schema)
     model : PerformanceModel fitted to ``trials``
     nominal_trials, nominal_model : the nominal simulator's trials on the same points, and its model
     """
 
-    effect: str
-    phi: float
+    effects: dict
     trials: pd.DataFrame
     model: object
     nominal_trials: pd.DataFrame
     nominal_model: object
+
+    @property
+    def effect(self) -> str:
+        """The effect's name; two effects joined by "+"."""
+        return "+".join(self.effects)
+
+    @property
+    def phi(self):
+        """φ of the one effect, or a tuple of the effects' φ in the order of :attr:`effect`."""
+        values = tuple(self.effects.values())
+        return values[0] if len(values) == 1 else values
 
 
 def extension_design(n_design: int) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -64,29 +74,38 @@ def extension_design(n_design: int) -> tuple[pd.DataFrame, pd.DataFrame]:
     return design, nominal_trials
 
 
-def extend(effect: str, phi: float, *, n_design: int = 256, seed: int = 0, n_jobs: int = 2,
+def extend(effect, phi: float | None = None, *, n_design: int = 256, seed: int = 0, n_jobs: int = 2,
            progress: bool = True, runner=None) -> Extension:
     """Re-simulate the design with ``effect`` at ``phi`` and fit the extended performance model.
 
     Parameters
     ----------
-    effect, phi : the catalogue effect and its value (checked by :class:`~attainment_lite.effects.Twin`)
+    effect, phi : the catalogue effect and its value (checked by :class:`~attainment_lite.effects.Twin`),
+        or ``effect`` a dict {effect: φ} of several at once and ``phi`` None
     n_design : int, default 256
         Points of the emulators' design re-simulated (≤ 512); about 0.3 s a trial on two cores.
     seed : int
         Seed of both performance models' fits.
     n_jobs, progress : the sweep's workers and progress bar
     runner : callable, optional
-        The extended simulator; default ``Twin({effect: phi})``. Given, it replaces the
-        twin (a test's stand-in, or a twin with several effects).
+        The extended simulator; default ``Twin(effects)``. Given, it replaces the
+        twin (a test's stand-in, or a world outside the catalogue).
     """
     from ..effects import Twin
     from ..regions import PerformanceModel
     from ..sweep import run_sweep
 
-    runner = Twin({effect: phi}) if runner is None else runner
+    if isinstance(effect, dict):
+        if phi is not None:
+            raise ValueError(f"phi must be None when effect is a dict {{effect: φ}}; got phi = {phi!r}")
+        effects = {str(k): float(v) for k, v in effect.items()}
+    else:
+        if phi is None:
+            raise ValueError(f"phi is needed for effect {effect!r}")
+        effects = {str(effect): float(phi)}
+    runner = Twin(effects) if runner is None else runner
     design, nominal_trials = extension_design(n_design)
     trials = run_sweep(design, runner=runner, n_jobs=n_jobs, progress=progress)
     fit = lambda t: PerformanceModel(seed=seed).fit(t[list(AXES)], t["success"])  # noqa: E731
-    return Extension(effect=effect, phi=float(phi), trials=trials, model=fit(trials),
+    return Extension(effects=effects, trials=trials, model=fit(trials),
                      nominal_trials=nominal_trials, nominal_model=fit(nominal_trials))

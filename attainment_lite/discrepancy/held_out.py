@@ -102,7 +102,8 @@ def gain(measured: pd.DataFrame, emulators, effect: str, *, test_fraction: float
     ----------
     measured : a checked measured table
     emulators : fitted :class:`~attainment_lite.discrepancy.emulator.EffectEmulators` (φ̂ on the training part)
-    effect : the effect to extend by (normally the one :func:`~attainment_lite.discrepancy.explain.explain` named)
+    effect : the effect to extend by (normally the one :func:`~attainment_lite.discrepancy.explain.explain` named),
+        or two at once (a named pair, :func:`~attainment_lite.discrepancy.pairs.explain_pair`), fitted jointly
     test_fraction, seed : the split of the measured trials (and the seed of the fits and bootstrap)
     n_design, n_jobs, progress, runner : passed to :func:`~attainment_lite.discrepancy.extension.extend`
     truth : PerformanceModel, optional
@@ -112,7 +113,7 @@ def gain(measured: pd.DataFrame, emulators, effect: str, *, test_fraction: float
     Returns
     -------
     dict
-        ``effect``, ``phi_train`` (φ̂ on the training part), ``n_train``, ``n_test``,
+        ``effect`` (two joined by "+"), ``phi_train`` (φ̂ on the training part; a pair's as a tuple), ``n_train``, ``n_test``,
         ``n_design``, ``log_loss_gain`` and ``log_loss_gain_interval`` (the extended
         model over the nominal one, nats per test trial), ``table`` (:func:`score_models`'s
         rows, with ``region_agreement`` when ``truth`` is given) and ``extension``.
@@ -120,13 +121,23 @@ def gain(measured: pd.DataFrame, emulators, effect: str, *, test_fraction: float
     from ..regions import LatentMean, PerformanceModel
     from .explain import fit_effects
     from .extension import extend
+    from .pairs import fit_pairs
 
-    if effect not in emulators.grids_:
-        raise ValueError(f"effect must be one of the catalogue's {list(emulators.grids_)}; got {effect!r}")
+    names = [effect] if isinstance(effect, str) else list(effect)
+    unknown = [e for e in names if e not in emulators.grids_]
+    if unknown or not 1 <= len(names) <= 2 or len(set(names)) != len(names):
+        raise ValueError(f"effect must be one of the catalogue's {list(emulators.grids_)}, or two different ones; "
+                         f"got {effect!r}")
     train, test = split_measured(measured, test_fraction, seed)
-    fitted = fit_effects(train, emulators, seed=seed).set_index("effect")
-    phi = float(fitted.loc[effect, "phi"])
-    ext = extend(effect, phi, n_design=n_design, seed=seed, n_jobs=n_jobs, progress=progress, runner=runner)
+    if len(names) == 1:
+        fitted = fit_effects(train, emulators, seed=seed).set_index("effect")
+        effects = {effect: float(fitted.loc[effect, "phi"])}
+    else:
+        pairs = fit_pairs(train, emulators)
+        row = pairs[pairs["effect_a"].isin(names) & pairs["effect_b"].isin(names)].iloc[0]
+        effects = {row.effect_a: float(row.phi_a), row.effect_b: float(row.phi_b)}
+    ext = extend(effects, n_design=n_design, seed=seed, n_jobs=n_jobs, progress=progress, runner=runner)
+    phi = ext.phi
     Xt, yt = train[list(AXES)], train["success"].to_numpy(bool)
     models = {
         "nominal": ext.nominal_model,
@@ -138,7 +149,7 @@ def gain(measured: pd.DataFrame, emulators, effect: str, *, test_fraction: float
     if truth is not None:
         table["region_agreement"] = [region_agreement(models[m], truth, seed=seed) for m in table["model"]]
     row = table.set_index("model").loc["extended"]
-    return {"effect": effect, "phi_train": phi, "n_train": len(train), "n_test": len(test), "n_design": n_design,
+    return {"effect": ext.effect, "phi_train": phi, "n_train": len(train), "n_test": len(test), "n_design": n_design,
             "log_loss_gain": float(row["log_loss_gain"]),
             "log_loss_gain_interval": [float(row["gain_low"]), float(row["gain_high"])],
             "table": table, "fitted": models, "extension": ext}

@@ -9,7 +9,9 @@ interval, Bayes factor and held-out gain beside them), ``gain`` and ``n_trials``
 ``log_loss_gain_interval`` (nats per held-out trial, extended over nominal) and
 ``models`` (each model's held-out log-loss and Brier score with intervals).
 ``reason_check`` is null unless the measured table has failure reasons; then it is
-:func:`~attainment_lite.discrepancy.reasons.reason_check`'s result.
+:func:`~attainment_lite.discrepancy.reasons.reason_check`'s result. ``pair`` is null unless
+no single effect explained the trials; then it is the best pair of effects fitted at once
+(:func:`~attainment_lite.discrepancy.pairs.explain_pair`, without its table of every pair).
 """
 
 from __future__ import annotations
@@ -49,6 +51,8 @@ def report_json(report: dict) -> str:
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
                                       "n_trials", "reason_check")}
+    pair = report.get("pair")
+    out["pair"] = None if pair is None else {k: v for k, v in pair.items() if k != "pairs"}
     out["gain"] = gain_summary(report.get("gain"))
     out["detection"] = {k: v for k, v in detection.items() if k != "cells"}
     if "cells" in detection:
@@ -82,10 +86,19 @@ def report_text(report: dict) -> str:
             fav = next(c for c in rc["candidates"] if c["effect"] == rc["favoured"])
             lines.append(f"  the reasons favour {fav['effect']} (reason log-likelihood gain over nominal "
                          f"{fav['loglik_gain']:+.1f} nats; {rc['best_effect']} {rc['candidates'][0]['loglik_gain']:+.1f})")
+    pair = report.get("pair")
+    if pair is not None:
+        (a, b), (pa, pb), ((al, ah), (bl, bh)) = pair["effects"], pair["phi"], pair["phi_interval"]
+        lines.append(f"two effects at once: {a} = {pa:.3g} ({al:.3g}–{ah:.3g}) with {b} = {pb:.3g} ({bl:.3g}–{bh:.3g}); "
+                     f"log Bayes factor {pair['log_bf_over_single']:+.1f} over the best single effect, "
+                     f"{pair['log_bf_over_next_pair']:+.1f} over {' with '.join(pair['next_pair'])}; fit after p = "
+                     f"{pair['fit_after_p']:.3g} -> {'named' if pair['named'] else 'not named'}")
     g = report.get("gain")
     if g is not None:
         lo, hi = g["log_loss_gain_interval"]
-        lines.append(f"gain on {g['n_test']} held-out measured trials ({g['effect']} = {g['phi_train']:.3g} fitted on "
+        phi = g["phi_train"]
+        phi = " and ".join(f"{v:.3g}" for v in phi) if isinstance(phi, (tuple, list)) else f"{phi:.3g}"
+        lines.append(f"gain on {g['n_test']} held-out measured trials ({g['effect']} = {phi} fitted on "
                      f"the other {g['n_train']}, {g['n_design']} trials re-simulated): log-loss per trial")
         for row in g["table"].itertuples():
             lines.append(f"  {row.model:<14} {row.log_loss:.3f} ({row.log_loss_low:.3f}–{row.log_loss_high:.3f}); "
