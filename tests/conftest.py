@@ -4,6 +4,7 @@ the fake trial runner of the sweep tests and the stand-in model of the plot test
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,12 +26,85 @@ def executed_path(chapter: Path) -> Path:
     return CI_BUILD / "executed" / chapter.relative_to(ROOT).with_suffix(".ipynb")
 
 
-def run_chapter(chapter: Path, executed_chapters: dict):
-    """Execute a chapter at its CI sizes and record the notebook for the book test."""
+#: Chapters executed at once by the chapter tests (each in its own kernel): most of a
+#: chapter's time is one busy thread, so two at a time use both of CI's cores.
+CHAPTER_WORKERS = int(os.environ.get("ATTAINMENT_CHAPTER_WORKERS", "2"))
+
+
+def _execute(chapter: Path) -> Path:
+    """Execute one chapter at its CI sizes (a worker process's task)."""
     out = executed_path(chapter)
-    nb = booktools.execute_chapter(chapter, out)
+    booktools.execute_chapter(chapter, out)
+    return out
+
+
+class ChapterRuns:
+    """The chapters of _toc.yml executed ``CHAPTER_WORKERS`` at a time, started on first use.
+
+    Every independent chapter is submitted at once, in TOC order; a chapter that reads the
+    others' notebooks (``reads_chapters: true``, the scorecard) is submitted only when every
+    chapter before it has finished. Each chapter test waits for its own.
+    """
+
+    def __init__(self, wanted, workers: int = CHAPTER_WORKERS):
+        self.wanted = [c for c in CHAPTERS if c in set(wanted)]
+        self.workers = workers
+        self.pool = None
+        self.futures: dict = {}
+
+    def _start(self):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+        for chapter in self.wanted:
+            if not booktools.reads_other_chapters(booktools.read_chapter(chapter)):
+                self.futures[chapter] = self.pool.submit(_execute, chapter)
+
+    def executed(self, chapter: Path) -> Path:
+        """The chapter's executed notebook, once it has run (its error if it failed)."""
+        if self.pool is None:
+            self._start()
+        if chapter not in self.futures:
+            for before in CHAPTERS[:CHAPTERS.index(chapter)]:
+                if before in self.futures:
+                    self.futures[before].exception()  # wait; its own test reports its failure
+            self.futures[chapter] = self.pool.submit(_execute, chapter)
+        return self.futures[chapter].result()
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+
+
+_WANTED = pytest.StashKey[set]()
+
+
+def pytest_collection_finish(session):
+    """Note the chapters this session will execute: those of the selected chapter tests, all for a book test."""
+    wanted = set()
+    for item in session.items:
+        if item.get_closest_marker("book"):
+            wanted.update(CHAPTERS)
+        elif item.get_closest_marker("chapter") and hasattr(item, "callspec"):
+            wanted.add(item.callspec.params.get("chapter"))
+    session.config.stash[_WANTED] = wanted
+
+
+@pytest.fixture(scope="session")
+def chapter_runs(pytestconfig):
+    runs = ChapterRuns(pytestconfig.stash.get(_WANTED, set()))
+    yield runs
+    runs.close()
+
+
+def run_chapter(chapter: Path, executed_chapters: dict, chapter_runs: ChapterRuns):
+    """Execute a chapter at its CI sizes (or wait for it) and record the notebook for the book test."""
+    import nbformat
+
+    out = chapter_runs.executed(chapter)
     executed_chapters[chapter] = out
-    return nb
+    return nbformat.read(str(out), as_version=4)
 
 
 def _stage(item) -> int:

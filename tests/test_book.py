@@ -17,10 +17,10 @@ CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
 @pytest.fixture(scope="module")
-def built_book(executed_chapters):
+def built_book(executed_chapters, chapter_runs):
     for chapter in CHAPTERS:
         if chapter not in executed_chapters:
-            run_chapter(chapter, executed_chapters)
+            run_chapter(chapter, executed_chapters, chapter_runs)
     stage = booktools.stage_executed_book(ROOT, {c.relative_to(ROOT): p for c, p in executed_chapters.items()},
                                           CI_BUILD / "book")
     booktools.build_book(stage)

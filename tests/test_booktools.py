@@ -136,3 +136,11 @@ def test_markdown_chapter_offers_its_executed_notebook_for_download(tmp_path):
         context = _hook_context(source)
         _offer_executed_notebook(app, page, "page.html", context, None)
         assert "ipynb_source" not in context
+
+
+def test_only_the_scorecard_reads_other_chapters_and_a_bad_flag_is_refused(tmp_path):
+    reading = [c.stem for c in CHAPTERS if booktools.reads_other_chapters(booktools.read_chapter(c))]
+    assert reading == ["reproduction"] and CHAPTERS[-1].stem == "reproduction"  # it runs after all the others
+    chapter = _write(tmp_path / "ch.md", HEADER.replace("kernelspec:", "reads_chapters: maybe\nkernelspec:") + "# Ch\n")
+    with pytest.raises(booktools.BookError, match="reads_chapters must be true or false"):
+        booktools.reads_other_chapters(booktools.read_chapter(chapter))

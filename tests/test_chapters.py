@@ -14,8 +14,8 @@ from conftest import CHAPTERS, run_chapter
 
 @pytest.mark.chapter
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[c.stem for c in CHAPTERS])
-def test_chapter_runs_and_its_claims_hold(chapter, executed_chapters):
-    nb = run_chapter(chapter, executed_chapters)
+def test_chapter_runs_and_its_claims_hold(chapter, executed_chapters, chapter_runs):
+    nb = run_chapter(chapter, executed_chapters, chapter_runs)
     claims = read_claims(nb)
     if booktools.has_code(nb):
         assert claims, f"{chapter.name} has code but records no claim (attainment_lite.booktools.claims.claim)"

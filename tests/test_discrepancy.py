@@ -45,25 +45,6 @@ def test_a_nominal_twin_gives_no_discrepancy(emulators):
     assert report["verdict"] == "no_discrepancy", f"ATTAINMENT_HIDDEN_SEED={SEED}: {report['reason']}"
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation: a heavier wheel rotor (outside the catalogue) has the "
-                   "torque limit's signature -- the slipping side's gain limit depends on J/τ -- and is named "
-                   "torque_limit with an overwhelming Bayes factor; success outcomes alone cannot tell them apart")
-def test_an_effect_outside_the_catalogue_gets_no_confident_wrong_name(emulators):
-    import functools
-
-    from attainment_lite.designs import sobol_design
-    from attainment_lite.measured import validate_measured
-    from attainment_lite.sweep import run_sweep
-    from attainment_lite.trial import run_trial
-    from attainment_lite.world import WorldConfig
-
-    runner = functools.partial(run_trial, world=WorldConfig(wheel_inertia_kgm2=0.4))
-    trials = run_sweep(sobol_design(N_MEASURED, seed=4242), runner=runner, n_jobs=2, progress=False)
-    measured = validate_measured(trials[["ice", "angle_deg", "kp", "ki", "kd", "success"]], min_trials=1)
-    report = explain(measured, emulators, n_boot=1000, seed=0)
-    assert report["verdict"] in ("unexplained", "ambiguous"), report["reason"]
-
-
 def test_the_simulator_extended_by_the_named_effect_predicts_held_out_trials_better(emulators):
     """A fixed, strong case (a random one would make the gain's size random): φ̂ from the training
     part, the design re-simulated with it, and the extended model beats the nominal one on the test part."""

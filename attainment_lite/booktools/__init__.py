@@ -14,7 +14,7 @@ The science modules never import this package; it imports them.
 """
 
 from .chapters import (BookError, build_book, ci_parameters, execute_chapter, has_code, has_parameters_cell,
-                       read_chapter, stage_executed_book, toc_chapters)
+                       read_chapter, reads_other_chapters, stage_executed_book, toc_chapters)
 
 __all__ = ["BookError", "toc_chapters", "read_chapter", "ci_parameters", "has_code", "has_parameters_cell",
-           "execute_chapter", "stage_executed_book", "build_book"]
+           "reads_other_chapters", "execute_chapter", "stage_executed_book", "build_book"]

@@ -1,7 +1,7 @@
 """``make book``: every chapter executed at full size in the order of ``_toc.yml``, then the HTML book.
 
-The chapters run one after another with papermill (as ``make test`` runs them at CI
-sizes), so a chapter that reads others' results -- the reproduction scorecard --
+The chapters run one after another with papermill (``make test`` runs them at CI sizes,
+the independent ones two at a time), so a chapter that reads others' results -- the reproduction scorecard --
 runs after them; the executed notebooks go to ``_build/executed/``, the HTML is
 built from them with execution off (:func:`~attainment_lite.booktools.chapters.stage_executed_book`)
 and lands in ``_build/html/``. ``--chapter STEM`` re-executes only those chapters and

@@ -25,6 +25,7 @@ __all__ = [
     "ci_parameters",
     "has_code",
     "has_parameters_cell",
+    "reads_other_chapters",
     "execute_chapter",
     "stage_executed_book",
     "build_book",
@@ -92,6 +93,18 @@ def ci_parameters(nb) -> dict:
     if not isinstance(params, dict):
         raise BookError(f"ci_parameters must be a mapping of names to values, got {params!r}")
     return dict(params)
+
+
+def reads_other_chapters(nb) -> bool:
+    """Whether the chapter reads other chapters' executed notebooks (front matter ``reads_chapters: true``).
+
+    Such a chapter (the reproduction scorecard) must run after every chapter before it in
+    ``_toc.yml``; the others are independent and may run at the same time.
+    """
+    value = nb.metadata.get("reads_chapters", False)
+    if not isinstance(value, bool):
+        raise BookError(f"reads_chapters must be true or false, got {value!r}")
+    return value
 
 
 def has_code(nb) -> bool:

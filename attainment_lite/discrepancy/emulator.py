@@ -29,6 +29,13 @@ _P_FLOOR = 1e-6  # p̂ is kept this far from 0 and 1: the simulator's outcomes a
 _FINE_POINTS = 81  # φ values a profile is evaluated at, beside the emulated ones
 
 
+def _fit_run(X: pd.DataFrame, y: pd.Series, seed: int):
+    """One run's performance model (a joblib task)."""
+    from ..regions import PerformanceModel
+
+    return PerformanceModel(seed=seed).fit(X, y)
+
+
 class EffectEmulators:
     """p̂(x | effect, φ), fitted once from the emulator runs.
 
@@ -36,6 +43,8 @@ class EffectEmulators:
     ----------
     seed : int
         Seed of the performance models (their fits are deterministic in it).
+    n_jobs : int, default 2
+        Processes the runs' models are fitted in.
 
     Attributes
     ----------
@@ -47,13 +56,21 @@ class EffectEmulators:
         φ of the nominal simulator.
     """
 
-    def __init__(self, seed: int = 0):
+    def __init__(self, seed: int = 0, n_jobs: int = 2):
         self.seed = seed
+        self.n_jobs = n_jobs
 
     def fit(self, runs: pd.DataFrame) -> "EffectEmulators":
-        """Fit one performance model per run of the emulators table (columns ``effect``, ``effect_value``)."""
-        from ..regions import PerformanceModel
+        """Fit one performance model per run of the emulators table (columns ``effect``, ``effect_value``).
 
+        The runs' models are independent and each fits on one BLAS thread, so they are fitted
+        ``n_jobs`` at a time (joblib processes); the fits do not depend on ``n_jobs``.
+        """
+        from joblib import Parallel, delayed
+
+        from ..validation import check_positive_int
+
+        check_positive_int(self.n_jobs, "n_jobs")
         missing = [c for c in ("effect", "effect_value", "success", *AXES) if c not in runs.columns]
         if missing:
             raise ValueError(f"emulator runs lack column(s) {missing}; expected the 'emulators' data set")
@@ -61,17 +78,18 @@ class EffectEmulators:
         nominal = runs[runs["effect"] == NOMINAL]
         if nominal.empty:
             raise ValueError("emulator runs have no nominal run (effect == 'nominal')")
-        fit = lambda t: PerformanceModel(seed=self.seed).fit(t[list(AXES)], t["success"])  # noqa: E731
-        self.models_ = {(NOMINAL, None): fit(nominal)}
+        tables = {(NOMINAL, None): nominal}
         self.grids_ = {}
         for effect in EFFECTS:
             own = runs[runs["effect"] == effect]
             values = sorted(float(v) for v in own["effect_value"].unique())
             if not values:
                 raise ValueError(f"emulator runs have no run of effect {effect!r}")
-            for value in values:
-                self.models_[(effect, value)] = fit(own[own["effect_value"] == value])
+            tables.update({(effect, value): own[own["effect_value"] == value] for value in values})
             self.grids_[effect] = np.array(sorted(values + [self.nominal_values_[effect]]))
+        models = Parallel(n_jobs=self.n_jobs, backend="loky")(
+            delayed(_fit_run)(t[list(AXES)], t["success"], self.seed) for t in tables.values())
+        self.models_ = dict(zip(tables, models))
         return self
 
     def _model(self, effect: str, value: float):
@@ -107,13 +125,14 @@ class EffectEmulators:
 _FITTED: dict[tuple[str, int], EffectEmulators] = {}
 
 
-def load_emulators(*, seed: int = 0) -> EffectEmulators:
+def load_emulators(*, seed: int = 0, n_jobs: int = 2) -> EffectEmulators:
     """The emulators fitted to the committed ``emulators`` data set, fitted once per process.
 
     The data file is checked against its sidecar on every call; the fit (27 Laplace
     models of 512 trials, seconds) is kept in memory for the process, keyed by the
-    file's SHA-256 and ``seed``. There is deliberately no on-disk cache of fitted
-    models: it would be a pickle to trust, and refitting is cheap.
+    file's SHA-256 and ``seed``, in ``n_jobs`` processes (about 60 s on one core, 30 s on
+    two). There is deliberately no on-disk cache of fitted models: it would be a pickle
+    to trust.
     """
     from ..datasets import dataset_path, load_dataset
     from ..provenance import read_sidecar
@@ -121,7 +140,7 @@ def load_emulators(*, seed: int = 0) -> EffectEmulators:
     runs = load_dataset("emulators")  # checks the file against its sidecar
     key = (read_sidecar(dataset_path("emulators"))["sha256"], int(seed))
     if key not in _FITTED:
-        _FITTED[key] = EffectEmulators(seed=seed).fit(runs)
+        _FITTED[key] = EffectEmulators(seed=seed, n_jobs=n_jobs).fit(runs)
     return _FITTED[key]
 
 

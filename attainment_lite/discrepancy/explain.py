@@ -24,8 +24,8 @@ What a name means: the catalogued effect that reproduces the measured outcomes. 
 cause outside the catalogue with the same signature is named as that effect -- on this
 simulator a less grippy ramp reads as an angle bias and a heavier wheel rotor as a
 lower torque limit (the slipping side's gain limit depends on their ratio), both with
-overwhelming Bayes factors (``tests/test_discrepancy.py`` pins the second as a known
-limitation). Telling such causes apart needs other evidence than success, e.g. the
+overwhelming Bayes factors (``bench_reasons`` measures both, known
+limitations). Telling such causes apart needs other evidence than success, e.g. the
 failure reason or the camera's angle reading: when the measured table has the reasons,
 the report carries their check (:mod:`~attainment_lite.discrepancy.reasons`), which
 does not change the verdict.
