@@ -10,7 +10,10 @@ Groups, from the bench's own seed (not one the tests use):
 - ``foreign``: causes outside the catalogue (surfaces varying ±40 % per run; a heavier
   wheel rotor), n = 150: a named pair there is a confident wrong name.
 
-``ATTAINMENT_BENCH_QUICK=1`` runs 2 + 2 pair cases and 2 foreign; the full run 8 + 8 and 6.
+For a named pair the full run also measures the gain (as ``diagnose`` does, 256 trials
+re-simulated) of the pair's extension and of the best single effect's, on the same
+held-out trials. ``ATTAINMENT_BENCH_QUICK=1`` runs 2 + 2 pair cases and 2 foreign, without
+the gain; the full run 8 + 8 and 6.
 """
 
 from __future__ import annotations
@@ -21,13 +24,14 @@ import time
 
 import numpy as np
 
-from attainment_lite.discrepancy import explain, load_emulators
+from attainment_lite.discrepancy import explain, gain, load_emulators
 from attainment_lite.discrepancy.cases import DETECTABLE_BANDS
 from attainment_lite.space import AXES
 
 BENCH_SEED = 20270417  # not a seed the tests draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
 SIZES = (150, 300)
+GAIN_DESIGN_N = 256  # trials re-simulated per extension, as the CLI's default
 
 
 def _draw_pair(rng) -> dict:
@@ -98,6 +102,12 @@ def run() -> dict:
         if pair and row["outcome"] == "right":
             intervals = dict(zip(pair["effects"], pair["phi_interval"]))
             row["phi_covered"] = all(intervals[e][0] <= truth[e] <= intervals[e][1] for e in truth)
+            if not QUICK:  # the pair's extension against the best single effect's, on the same held-out trials
+                both = gain(measured, emulators, pair["effects"], n_design=GAIN_DESIGN_N, progress=False)
+                one = gain(measured, emulators, report["candidates"][0]["effect"], n_design=GAIN_DESIGN_N,
+                           progress=False)
+                row.update(gain_pair=both["log_loss_gain"], gain_pair_low=both["log_loss_gain_interval"][0],
+                           gain_single=one["log_loss_gain"])
         rows.append(row)
         print(f"  {group} n={n} {truth}: {report['verdict']} {report['effect'] or ''} -> {row['outcome']}"
               f" (pair tried {row['pair_tried']}, best pair {row['best_pair']})", flush=True)
@@ -111,6 +121,12 @@ def run() -> dict:
         figures[f"pair_tried_{n}"] = len(tried)
         figures[f"best_pair_right_when_tried_{n}"] = (float(np.mean([r["best_pair_right"] for r in tried]))
                                                       if tried else None)
+    gains = [r for r in rows if "gain_pair" in r]
+    figures["n_pair_gain"] = len(gains)
+    figures["pair_gain_positive_rate"] = float(np.mean([r["gain_pair"] > 0 for r in gains])) if gains else None
+    figures["pair_beats_single_rate"] = (float(np.mean([r["gain_pair"] > r["gain_single"] for r in gains]))
+                                         if gains else None)
+    figures["median_pair_gain"] = float(np.median([r["gain_pair"] for r in gains])) if gains else None
     covered = [r["phi_covered"] for r in rows if "phi_covered" in r]
     figures["pair_phi_coverage"] = float(np.mean(covered)) if covered else None
     foreign = [r for r in rows if r["group"] == "foreign"]

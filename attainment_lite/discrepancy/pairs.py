@@ -8,8 +8,8 @@ effects' probit shifts from the nominal simulator add,
 which is exact where the effects act on different trials and ignores their interaction
 where both move the same boundary (the bench, ``bench_pairs``, measures what that costs
 on twins with two effects). Each pair's evidence is its marginal likelihood under a
-uniform prior over both priors' ranges, by the trapezoid rule on the effects' fine φ
-grids; the nominal simulator is one point of every pair's grid, and each single effect
+uniform prior over both priors' ranges, by the trapezoid rule on the effects' φ grids
+(every other value of the single effects' fine grids, and every emulated value); the nominal simulator is one point of every pair's grid, and each single effect
 one edge of it, so a pair is only preferred when the second effect earns its Occam factor.
 
 A pair is *named* (:func:`explain_pair`) only with the same margins as a single effect:
@@ -57,6 +57,18 @@ def _pair_loglik(y: np.ndarray, za: np.ndarray, zb: np.ndarray, z0: np.ndarray) 
     return special.log_ndtr(sign * z).sum(axis=-1)
 
 
+def _coarse(profile: dict, grid: np.ndarray) -> dict:
+    """Every other φ of a single effect's fine grid, the emulated values (nominal among them) and both ends kept.
+
+    A pair's grid is the product of two; halving each makes the joint fit four times
+    cheaper, and between emulated values p̂ is interpolated linearly anyway.
+    """
+    phi = profile["phi"]
+    keep = (np.arange(len(phi)) % 2 == 0) | np.isin(phi, grid)
+    keep[-1] = True
+    return {"phi": phi[keep], "p": profile["p"][keep]}
+
+
 def _interval(phi, marginal_cdf, credible, grid):
     return widen_to_grid(float(np.interp((1 - credible) / 2, marginal_cdf, phi)),
                           float(np.interp((1 + credible) / 2, marginal_cdf, phi)), grid)
@@ -79,8 +91,9 @@ def fit_pairs(measured: pd.DataFrame, emulators, *, profiles: dict | None = None
     z0 = _probit(emulators.nominal_p(X))
     l0 = float(log_likelihood(y, special.ndtr(z0)))
     rows = []
+    coarse = {e: _coarse(prof, emulators.grids_[e]) for e, prof in profiles.items()}
     for a, b in combinations(profiles, 2):
-        pa, pb = profiles[a], profiles[b]
+        pa, pb = coarse[a], coarse[b]
         loglik = _pair_loglik(y, _probit(pa["p"]), _probit(pb["p"]), z0)
         log_post = loglik + np.log(np.outer(trapezoid_weights(pa["phi"]), trapezoid_weights(pb["phi"])))
         log_evidence = float(logsumexp(log_post))
