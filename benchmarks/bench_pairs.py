@@ -7,13 +7,15 @@ Groups, from the bench's own seed (not one the tests use):
   measured trials. Right answers: the pair named (both effects, φ in the intervals);
   half right: one of the two named alone (a single effect that reproduces the data);
   wrong: a single effect or a pair that is not in the twin;
+- ``single``: one catalogue effect from its detectable band (as ``bench_discrepancy``'s
+  hidden cases), n = 150: a named pair there withdraws a right single name;
 - ``foreign``: causes outside the catalogue (surfaces varying ±40 % per run; a heavier
   wheel rotor), n = 150: a named pair there is a confident wrong name.
 
 For a named pair the full run also measures the gain (as ``diagnose`` does, 256 trials
 re-simulated) of the pair's extension and of the best single effect's, on the same
-held-out trials. ``ATTAINMENT_BENCH_QUICK=1`` runs 2 + 2 pair cases and 2 foreign, without
-the gain; the full run 8 + 8 and 6.
+held-out trials. ``ATTAINMENT_BENCH_QUICK=1`` runs 2 + 2 pair cases, 2 single and 2 foreign,
+without the gain; the full run 8 + 6, 12 and 4 (the gain for the first 3 named pairs).
 """
 
 from __future__ import annotations
@@ -25,12 +27,13 @@ import time
 import numpy as np
 
 from attainment_lite.discrepancy import explain, gain, load_emulators
-from attainment_lite.discrepancy.cases import DETECTABLE_BANDS
+from attainment_lite.discrepancy.cases import DETECTABLE_BANDS, draw_case
 from attainment_lite.space import AXES
 
 BENCH_SEED = 20270417  # not a seed the tests draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
 SIZES = (150, 300)
+N_GAIN = 3  # named pairs whose extension's gain is measured (each re-simulates 2 x 256 trials)
 GAIN_DESIGN_N = 256  # trials re-simulated per extension, as the CLI's default
 
 
@@ -78,19 +81,20 @@ def run() -> dict:
 
     rng = np.random.default_rng(BENCH_SEED)
     emulators = load_emulators()
-    n_pairs, n_foreign = (2, 2) if QUICK else (8, 6)
-    cases = [("pair", n, _draw_pair(rng), int(rng.integers(0, 2**31 - 1))) for n in SIZES for _ in range(n_pairs)]
+    n_pairs, n_single, n_foreign = ({150: 2, 300: 2}, 2, 2) if QUICK else ({150: 8, 300: 6}, 12, 4)
+    cases = [("pair", n, _draw_pair(rng), int(rng.integers(0, 2**31 - 1))) for n in SIZES for _ in range(n_pairs[n])]
+    cases += [("single", 150, {c.effect: c.phi}, c.seed) for c in (draw_case(rng) for _ in range(n_single))]
     cases += [("foreign", 150, kind, int(rng.integers(0, 2**31 - 1)))
               for i in range(n_foreign) for kind in [("friction_spread", "wheel_inertia")[i % 2]]]
     rows, seconds = [], []
     for group, n, truth, seed in cases:
-        runner = Twin(truth) if group == "pair" else _foreign_runner(truth)
+        runner = _foreign_runner(truth) if group == "foreign" else Twin(truth)
         measured = _measure(runner, n, seed)
         t = time.perf_counter()
         report = explain(measured, emulators, n_boot=2000, seed=0)
         seconds.append(time.perf_counter() - t)
         pair = report["pair"]
-        truth_set = truth if group == "pair" else {}
+        truth_set = {} if group == "foreign" else truth
         row = {"group": group, "n": n, "truth": truth, "verdict": report["verdict"],
                "single": report["effect"], "outcome": _outcome(report, truth_set),
                "pair_tried": pair is not None, "pair_named": bool(pair and pair["named"]),
@@ -102,7 +106,7 @@ def run() -> dict:
         if pair and row["outcome"] == "right":
             intervals = dict(zip(pair["effects"], pair["phi_interval"]))
             row["phi_covered"] = all(intervals[e][0] <= truth[e] <= intervals[e][1] for e in truth)
-            if not QUICK:  # the pair's extension against the best single effect's, on the same held-out trials
+            if not QUICK and sum("gain_pair" in r for r in rows) < N_GAIN:  # the pair's extension against the best single effect's, on the same held-out trials
                 both = gain(measured, emulators, pair["effects"], n_design=GAIN_DESIGN_N, progress=False)
                 one = gain(measured, emulators, report["candidates"][0]["effect"], n_design=GAIN_DESIGN_N,
                            progress=False)
@@ -129,6 +133,10 @@ def run() -> dict:
     figures["median_pair_gain"] = float(np.median([r["gain_pair"] for r in gains])) if gains else None
     covered = [r["phi_covered"] for r in rows if "phi_covered" in r]
     figures["pair_phi_coverage"] = float(np.mean(covered)) if covered else None
+    single = [r for r in rows if r["group"] == "single"]
+    figures["n_single"] = len(single)
+    figures["single_named_rate"] = float(np.mean([r["outcome"] == "half_right" for r in single]))
+    figures["single_pair_named_rate"] = float(np.mean([r["pair_named"] for r in single]))
     foreign = [r for r in rows if r["group"] == "foreign"]
     figures["n_foreign"] = len(foreign)
     figures["foreign_pair_named_rate"] = float(np.mean([r["pair_named"] for r in foreign]))

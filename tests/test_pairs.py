@@ -118,3 +118,11 @@ def test_the_gain_of_a_pair_re_simulates_with_both_values_fitted_on_the_training
         gain(measured, emulators, ("payload", "payload"), n_design=24)
     with pytest.raises(ValueError, match="two different ones"):
         gain(measured, emulators, ("payload", "wind"), n_design=24)
+
+
+def test_a_pair_fitted_at_the_end_of_a_prior_is_not_named(emulators):
+    """Beyond the catalogue's range (steep 6 where its prior ends at 4) the pair only stands in for the truth."""
+    report = explain(draw_measured(400, seed=31, shifts={"steep": 6.0, "slip": 2.5}), emulators, n_boot=300, seed=0)
+    pair = report["pair"]
+    assert set(pair["effects"]) == {"steep", "slip"} and 4.0 in pair["phi"]
+    assert not pair["named"] and "end of its prior" in pair["reason"], pair["reason"]

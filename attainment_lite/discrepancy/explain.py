@@ -183,6 +183,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                             seed=seed + 3, credible=credible)
         report["pair"] = pair
         if pair["named"]:  # a single name, if any, is withdrawn: one effect does not explain the trials
-            report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None,
+            report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, ambiguous_between=None,
+                          separating_points=None,
                           reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
     return report

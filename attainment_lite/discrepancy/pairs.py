@@ -15,7 +15,12 @@ one edge of it, so a pair is only preferred when the second effect earns its Occ
 A pair is *named* (:func:`explain_pair`) only with the same margins as a single effect:
 a log Bayes factor of :data:`~attainment_lite.discrepancy.evidence.STRONG_LOG_BF` over
 the best single effect and over the runner-up pair, and the measured outcomes
-consistent with the simulator extended by both (the deviance test at φ̂).
+consistent with the simulator extended by both (the deviance test at φ̂) -- and with
+both fitted values inside their priors. A pair whose fit sits at the end of a prior
+stands in for something the catalogue's range does not reach: measured on the
+benchmark's hidden single effects, a control latency of 0.147 s (its prior ends at
+0.15 s, where the emulator under-predicts it) was "explained" as that latency with a
+4° angle bias at the end of its prior, a Bayes factor of 1200 over the latency alone.
 """
 
 from __future__ import annotations
@@ -133,7 +138,9 @@ def explain_pair(measured: pd.DataFrame, emulators, single_log_bf: float, *, pro
     fit_after_p = goodness_of_fit(y, pair_p(emulators, measured, dict(zip(effects, phi))), n_boot=n_boot, seed=seed)
     over_single = float(best.log_bf - single_log_bf)
     over_next = float(best.log_bf - second.log_bf)
-    named = over_single >= STRONG_LOG_BF and over_next >= STRONG_LOG_BF and fit_after_p >= ALPHA
+    at_end = [e for e, v in zip(effects, phi) if v <= emulators.grids_[e][0] or v >= emulators.grids_[e][-1]]
+    named = (over_single >= STRONG_LOG_BF and over_next >= STRONG_LOG_BF and not at_end
+             and fit_after_p >= ALPHA)
     words = (f"{effects[0]} = {phi[0]:.3g} ({best.phi_a_low:.3g}–{best.phi_a_high:.3g}) with "
              f"{effects[1]} = {phi[1]:.3g} ({best.phi_b_low:.3g}–{best.phi_b_high:.3g})")
     if named:
@@ -145,6 +152,9 @@ def explain_pair(measured: pd.DataFrame, emulators, single_log_bf: float, *, pro
     elif over_next < STRONG_LOG_BF:
         reason = (f"pairs fit better than one effect but not one pair clearly: {words}, or {second.effect_a} "
                   f"with {second.effect_b} (Bayes factor {np.exp(over_next):.3g})")
+    elif at_end:
+        reason = (f"the best pair, {words}, puts {' and '.join(at_end)} at the end of its prior: it stands in for "
+                  "something beyond the catalogue's range (or the emulators' error there), not an explanation")
     else:
         reason = (f"the best pair, {words}, still disagrees with the measured outcomes (p = {fit_after_p:.3g})")
     return {"named": bool(named), "effects": effects, "phi": phi,
