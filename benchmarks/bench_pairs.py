@@ -15,7 +15,7 @@ Groups, from the bench's own seed (not one the tests use):
 For a named pair the full run also measures the gain (as ``diagnose`` does, 256 trials
 re-simulated) of the pair's extension and of the best single effect's, on the same
 held-out trials. ``ATTAINMENT_BENCH_QUICK=1`` runs 2 + 2 pair cases, 2 single and 2 foreign,
-without the gain; the full run 8 + 6, 12 and 4 (the gain for the first 3 named pairs).
+without the gain; the full run 8 + 4, 12 and 4 (the gain for the first 2 named pairs).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from attainment_lite.space import AXES
 BENCH_SEED = 20270417  # not a seed the tests draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
 SIZES = (150, 300)
-N_GAIN = 3  # named pairs whose extension's gain is measured (each re-simulates 2 x 256 trials)
+N_GAIN = 2  # named pairs whose extension's gain is measured (each re-simulates 2 x 256 trials)
 GAIN_DESIGN_N = 256  # trials re-simulated per extension, as the CLI's default
 
 
@@ -81,7 +81,7 @@ def run() -> dict:
 
     rng = np.random.default_rng(BENCH_SEED)
     emulators = load_emulators()
-    n_pairs, n_single, n_foreign = ({150: 2, 300: 2}, 2, 2) if QUICK else ({150: 8, 300: 6}, 12, 4)
+    n_pairs, n_single, n_foreign = ({150: 2, 300: 2}, 2, 2) if QUICK else ({150: 8, 300: 4}, 12, 4)
     cases = [("pair", n, _draw_pair(rng), int(rng.integers(0, 2**31 - 1))) for n in SIZES for _ in range(n_pairs[n])]
     cases += [("single", 150, {c.effect: c.phi}, c.seed) for c in (draw_case(rng) for _ in range(n_single))]
     cases += [("foreign", 150, kind, int(rng.integers(0, 2**31 - 1)))

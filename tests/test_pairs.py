@@ -120,9 +120,12 @@ def test_the_gain_of_a_pair_re_simulates_with_both_values_fitted_on_the_training
         gain(measured, emulators, ("payload", "wind"), n_design=24)
 
 
-def test_a_pair_fitted_at_the_end_of_a_prior_is_not_named(emulators):
-    """Beyond the catalogue's range (steep 6 where its prior ends at 4) the pair only stands in for the truth."""
-    report = explain(draw_measured(400, seed=31, shifts={"steep": 6.0, "slip": 2.5}), emulators, n_boot=300, seed=0)
+def test_a_pair_needs_a_factor_of_ten_thousand_over_the_best_single_effect(emulators):
+    """A weaker second effect: the right pair beats the single one strongly (a factor over 20), not decisively."""
+    from attainment_lite.discrepancy.pairs import PAIR_LOG_BF
+
+    report = explain(draw_measured(400, seed=31, shifts={"steep": 2.0, "slip": 2.5}), emulators, n_boot=300, seed=0)
     pair = report["pair"]
-    assert set(pair["effects"]) == {"steep", "slip"} and 4.0 in pair["phi"]
-    assert not pair["named"] and "end of its prior" in pair["reason"], pair["reason"]
+    assert set(pair["effects"]) == {"steep", "slip"}
+    assert np.log(20) < pair["log_bf_over_single"] < PAIR_LOG_BF == pytest.approx(np.log(1e4))
+    assert not pair["named"] and report["verdict"] == "explained" and report["effect"] == "slip", pair["reason"]
