@@ -13,12 +13,19 @@ from scipy.special import logsumexp
 
 from .likelihood import log_likelihood
 
-__all__ = ["ALPHA", "STRONG_LOG_BF", "trapezoid_weights", "posterior", "widen_to_grid", "goodness_of_fit"]
+__all__ = ["ALPHA", "STRONG_LOG_BF", "bayes_factor_text", "trapezoid_weights", "posterior", "widen_to_grid", "goodness_of_fit"]
 
 #: Level of the detection test and of the goodness-of-fit test after extension.
 ALPHA = 0.05
 #: log Bayes factor that counts as strong evidence (Kass & Raftery: a factor of 20, 2 ln BF ≥ 6).
 STRONG_LOG_BF = float(np.log(20.0))
+
+
+def bayes_factor_text(log_bf: float) -> str:
+    """A Bayes factor from its log, in words a report can print (powers of ten past float range)."""
+    if log_bf < 700:
+        return f"{np.exp(log_bf):.3g}"
+    return f"10^{log_bf / np.log(10):.0f}"
 
 
 def trapezoid_weights(phi: np.ndarray) -> np.ndarray:

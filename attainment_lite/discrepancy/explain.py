@@ -42,7 +42,7 @@ import pandas as pd
 
 from ..space import AXES
 from .detect import detect
-from .evidence import ALPHA, STRONG_LOG_BF, goodness_of_fit, posterior, widen_to_grid
+from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, goodness_of_fit, posterior, widen_to_grid
 from .emulator import profile_matrices
 from .likelihood import log_likelihood, profile_log_likelihoods
 from .pairs import explain_pair
@@ -159,13 +159,13 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     if best.log_bf < STRONG_LOG_BF:
         report.update(verdict="unexplained", reason=(
             f"the simulator is wrong (p = {detection['p_value']:.3g}), but no catalogued effect explains it: "
-            f"the best, {best.effect}, has a Bayes factor of only {np.exp(best.log_bf):.3g} over nominal"))
+            f"the best, {best.effect}, has a Bayes factor of only {bayes_factor_text(best.log_bf)} over nominal"))
     elif best.log_bf - second.log_bf < STRONG_LOG_BF:
         close = candidates[candidates["log_bf"] > best.log_bf - STRONG_LOG_BF]
         report.update(verdict="ambiguous", ambiguous_between=close["effect"].tolist(),
                       separating_points=_separating_points(emulators, close, seed=seed).to_dict("records"),
                       reason=(f"{' and '.join(close['effect'])} explain the measured trials about equally "
-                              f"(Bayes factor of the best over the next {np.exp(best.log_bf - second.log_bf):.3g})"))
+                              f"(Bayes factor of the best over the next {bayes_factor_text(best.log_bf - second.log_bf)})"))
     elif fit_after_p < ALPHA:
         report.update(verdict="unexplained", reason=(
             f"{best.effect} = {best.phi:.3g} fits best, but the measured outcomes still disagree with the "
@@ -174,8 +174,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         report.update(verdict="explained", effect=best.effect, phi=float(best.phi),
                       phi_interval=[float(best.phi_low), float(best.phi_high)], reason=(
                           f"{best.effect} = {best.phi:.3g} ({credible:.0%} interval {best.phi_low:.3g}–{best.phi_high:.3g}; "
-                          f"nominal {best.nominal_phi:.3g}); Bayes factor {np.exp(best.log_bf):.3g} over nominal "
-                          f"and {np.exp(best.log_bf - second.log_bf):.3g} over {second.effect}. The name is the "
+                          f"nominal {best.nominal_phi:.3g}); Bayes factor {bayes_factor_text(best.log_bf)} over nominal "
+                          f"and {bayes_factor_text(best.log_bf - second.log_bf)} over {second.effect}. The name is the "
                           "catalogued effect that reproduces the measurements: a cause outside the catalogue with "
                           "the same signature cannot be excluded"))
     if pairs:

@@ -36,7 +36,7 @@ from scipy import special
 from scipy.special import logsumexp
 
 from ..space import AXES
-from .evidence import ALPHA, STRONG_LOG_BF, goodness_of_fit, trapezoid_weights, widen_to_grid
+from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, goodness_of_fit, trapezoid_weights, widen_to_grid
 from .likelihood import log_likelihood
 
 __all__ = ["PAIR_LOG_BF", "pair_p", "fit_pairs", "explain_pair"]
@@ -147,14 +147,15 @@ def explain_pair(measured: pd.DataFrame, emulators, single_log_bf: float, *, pro
     words = (f"{effects[0]} = {phi[0]:.3g} ({best.phi_a_low:.3g}–{best.phi_a_high:.3g}) with "
              f"{effects[1]} = {phi[1]:.3g} ({best.phi_b_low:.3g}–{best.phi_b_high:.3g})")
     if named:
-        reason = (f"two effects together explain it: {words}; Bayes factor {np.exp(over_single):.3g} over the best "
-                  f"single effect and {np.exp(over_next):.3g} over {second.effect_a} with {second.effect_b}")
+        reason = (f"two effects together explain it: {words}; Bayes factor {bayes_factor_text(over_single)} over "
+                  f"the best single effect and {bayes_factor_text(over_next)} over {second.effect_a} with "
+                  f"{second.effect_b}")
     elif over_single < PAIR_LOG_BF:
         reason = (f"no pair does clearly better than one effect (best pair {words}: Bayes factor "
-                  f"{np.exp(over_single):.3g} over the best single effect, {np.exp(PAIR_LOG_BF):.0e} needed)")
+                  f"{bayes_factor_text(over_single)} over the best single effect, {np.exp(PAIR_LOG_BF):.0e} needed)")
     elif over_next < STRONG_LOG_BF:
         reason = (f"pairs fit better than one effect but not one pair clearly: {words}, or {second.effect_a} "
-                  f"with {second.effect_b} (Bayes factor {np.exp(over_next):.3g})")
+                  f"with {second.effect_b} (Bayes factor {bayes_factor_text(over_next)})")
     else:
         reason = (f"the best pair, {words}, still disagrees with the measured outcomes (p = {fit_after_p:.3g})")
     return {"named": bool(named), "effects": effects, "phi": phi,
