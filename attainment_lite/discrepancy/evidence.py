@@ -13,7 +13,8 @@ from scipy.special import logsumexp
 
 from .likelihood import log_likelihood
 
-__all__ = ["ALPHA", "STRONG_LOG_BF", "bayes_factor_text", "trapezoid_weights", "posterior", "widen_to_grid", "goodness_of_fit"]
+__all__ = ["ALPHA", "STRONG_LOG_BF", "bayes_factor_text", "trapezoid_weights", "posterior", "widen_to_grid", "credible_interval",
+           "goodness_of_fit"]
 
 #: Level of the detection test and of the goodness-of-fit test after extension.
 ALPHA = 0.05
@@ -56,6 +57,12 @@ def widen_to_grid(low: float, high: float, grid: np.ndarray) -> tuple[float, flo
     below, above = grid[grid <= low], grid[grid >= high]
     return (float(below.max()) if below.size else float(grid[0]),
             float(above.min()) if above.size else float(grid[-1]))
+
+
+def credible_interval(phi: np.ndarray, cdf: np.ndarray, credible: float, grid: np.ndarray) -> tuple[float, float]:
+    """The equal-tailed ``credible`` interval of a posterior CDF on φ, widened to the emulated values ``grid``."""
+    return widen_to_grid(float(np.interp((1 - credible) / 2, cdf, phi)),
+                         float(np.interp((1 + credible) / 2, cdf, phi)), grid)
 
 
 def goodness_of_fit(y: np.ndarray, p: np.ndarray, *, n_boot: int = 2000, seed: int = 0) -> float:

@@ -42,7 +42,7 @@ import pandas as pd
 
 from ..space import AXES
 from .detect import detect
-from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, goodness_of_fit, posterior, widen_to_grid
+from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, posterior
 from .emulator import profile_matrices
 from .likelihood import log_likelihood, profile_log_likelihoods
 from .pairs import explain_pair
@@ -85,8 +85,7 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
         loglik = profile_log_likelihoods(y, P)
         log_evidence, cdf = posterior(phi, loglik)
         best = int(np.argmax(loglik))
-        low, high = widen_to_grid(float(np.interp((1 - credible) / 2, cdf, phi)),
-                                   float(np.interp((1 + credible) / 2, cdf, phi)), emulators.grids_[effect])
+        low, high = credible_interval(phi, cdf, credible, emulators.grids_[effect])
         rows.append({
             "effect": effect, "phi": float(phi[best]), "phi_low": low, "phi_high": high,
             "nominal_phi": float(prof["nominal"]), "loglik_gain": float(loglik[best] - l0),

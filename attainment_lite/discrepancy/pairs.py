@@ -1,4 +1,4 @@
-"""Two effects at once: tried when no single catalogued effect explains the measured trials.
+"""Two effects at once: fitted jointly whenever a discrepancy is detected, named only with a wide margin.
 
 The emulators vary one effect at a time, so a pair is emulated to first order: the
 effects' probit shifts from the nominal simulator add,
@@ -36,7 +36,7 @@ from scipy import special
 from scipy.special import logsumexp
 
 from ..space import AXES
-from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, goodness_of_fit, trapezoid_weights, widen_to_grid
+from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, trapezoid_weights
 from .likelihood import log_likelihood
 
 __all__ = ["PAIR_LOG_BF", "pair_p", "fit_pairs", "explain_pair"]
@@ -79,11 +79,6 @@ def _coarse(profile: dict, grid: np.ndarray) -> dict:
     return {"phi": phi[keep], "p": profile["p"][keep]}
 
 
-def _interval(phi, marginal_cdf, credible, grid):
-    return widen_to_grid(float(np.interp((1 - credible) / 2, marginal_cdf, phi)),
-                          float(np.interp((1 + credible) / 2, marginal_cdf, phi)), grid)
-
-
 def fit_pairs(measured: pd.DataFrame, emulators, *, profiles: dict | None = None,
               credible: float = 0.90) -> pd.DataFrame:
     """Every pair of catalogue effects fitted jointly to the measured outcomes: a row each, best evidence first.
@@ -109,8 +104,8 @@ def fit_pairs(measured: pd.DataFrame, emulators, *, profiles: dict | None = None
         log_evidence = float(logsumexp(log_post))
         post = np.exp(log_post - log_evidence)
         i, j = np.unravel_index(int(np.argmax(loglik)), loglik.shape)
-        a_lo, a_hi = _interval(pa["phi"], np.cumsum(post.sum(axis=1)), credible, emulators.grids_[a])
-        b_lo, b_hi = _interval(pb["phi"], np.cumsum(post.sum(axis=0)), credible, emulators.grids_[b])
+        a_lo, a_hi = credible_interval(pa["phi"], np.cumsum(post.sum(axis=1)), credible, emulators.grids_[a])
+        b_lo, b_hi = credible_interval(pb["phi"], np.cumsum(post.sum(axis=0)), credible, emulators.grids_[b])
         rows.append({"effect_a": a, "effect_b": b, "phi_a": float(pa["phi"][i]), "phi_b": float(pb["phi"][j]),
                      "phi_a_low": a_lo, "phi_a_high": a_hi, "phi_b_low": b_lo, "phi_b_high": b_hi,
                      "loglik_gain": float(loglik[i, j] - l0), "log_bf": log_evidence - l0})
