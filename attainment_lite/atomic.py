@@ -5,16 +5,16 @@ manifest, a provenance sidecar, the image cache, a model checkpoint -- goes thro
 :func:`atomic_write`: the content is written to a temporary file in the same folder,
 flushed and fsynced, renamed over the destination, and the folder is fsynced so the
 rename itself survives a power cut. A writer killed at any moment leaves at most a
-``.tmp-*`` file, which :meth:`attainment_lite.sweep.SweepStore.clean_temp` removes.
+``.tmp-*`` file, which :meth:`attainment_lite.runs.sweep.SweepStore.clean_temp` removes.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import uuid
 from pathlib import Path
 from typing import IO, Iterator
+import uuid
 
 __all__ = ["TEMP_PREFIX", "atomic_write", "atomic_write_text"]
 

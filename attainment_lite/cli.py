@@ -19,6 +19,9 @@ other exception is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+# Each command imports the science it needs when it runs: importing them all costs about
+# 3 s (measured), which `--help` and a mistyped argument (exit 2 in 0.1 s) should not pay.
+
 import argparse
 import json
 import sys
@@ -40,7 +43,7 @@ def _check_point(args) -> None:
 
 def _trial(args) -> int:
     _check_point(args)
-    from .trial import run_trial
+    from .sim.trial import run_trial
 
     result = run_trial(args.ice, args.angle_deg, args.kp, args.ki, args.kd, args.seed)
     print(json.dumps(result.to_dict(), indent=2))
@@ -48,9 +51,9 @@ def _trial(args) -> int:
 
 
 def _sweep(args) -> int:
-    from . import designs, sweep
-    from .data import check_parquet_path, save_trials
-    from .provenance import write_provenance
+    from .runs import designs, sweep
+    from .runs.provenance import write_provenance
+    from .trials_table import check_parquet_path, save_trials
 
     out = check_parquet_path(args.out, "--out")
     store = sweep.SweepStore(args.store) if args.store else None
@@ -80,28 +83,17 @@ def _sweep(args) -> int:
 
 
 def _measure(args) -> int:
-    from pathlib import Path
-
-    from .effects import Twin
-    from .measured import load_measured, measure_twin, parse_effects
+    from .runs.measured import check_measured_path, measure_twin, parse_effects, save_measured
+    from .sim.effects import Twin
     from .validation import check_positive_int, check_seed
 
-    out = Path(args.out)
-    if out.suffix.lower() not in (".csv", ".parquet", ".pq"):
-        raise ValueError(f"--out must end in .csv, .parquet or .pq; got {out.name!r}")
-    if out.parent.exists() and not out.parent.is_dir():
-        raise ValueError(f"--out {out} lies below {out.parent}, which is a file, not a folder")
+    out = check_measured_path(args.out, "--out")
     effects = parse_effects(args.twin)
     Twin(effects)  # names and values checked before any trial runs
     n = check_positive_int(args.n, "--n")
     seed = check_seed(args.seed, "--seed")
     table = measure_twin(effects, n, seed, n_jobs=args.n_jobs)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    from .atomic import atomic_write
-
-    with atomic_write(out, "wb") as fh:
-        table.to_csv(fh, index=False) if out.suffix.lower() == ".csv" else table.to_parquet(fh, index=False)
-    load_measured(out, min_trials=1)  # what was written reads back as a measured file
+    save_measured(table, out)
     print(f"{len(table)} measured trials ({int(table['success'].sum())} successes) -> {out}")
     return 0
 
@@ -109,9 +101,11 @@ def _measure(args) -> int:
 def _diagnose(args) -> int:
     from pathlib import Path
 
-    from .discrepancy import explain, load_emulators
+    from .discrepancy.emulator import load_emulators
+    from .discrepancy.explain import explain
+    from .discrepancy.reasons import has_reasons, load_reason_model
     from .discrepancy.report import report_json, report_text
-    from .measured import load_measured
+    from .runs.measured import load_measured
 
     if args.json is not None and Path(args.json).suffix != ".json":
         raise ValueError(f"--json must end in .json; got {Path(args.json).name!r}")
@@ -119,12 +113,11 @@ def _diagnose(args) -> int:
         raise ValueError(f"--design-n must lie in [10, 512] (points of the emulators' design); got {args.design_n}")
     measured = load_measured(args.measured)
     emulators = load_emulators()
-    report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed)
-    pair = report.get("pair")
-    named = report["effect"] if report["verdict"] == "explained" else (
-        pair["effects"] if pair is not None and pair["named"] else None)
+    reasons = load_reason_model() if has_reasons(measured) else None
+    report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed, reasons=reasons)
+    named = report["named"]
     if args.gain and named is not None:
-        from .discrepancy import gain
+        from .discrepancy.held_out import gain
 
         print(f"measuring the gain: re-simulating {args.design_n} trials with "
               f"{named if isinstance(named, str) else ' and '.join(named)} ...", file=sys.stderr)
@@ -144,22 +137,22 @@ def _fix(args) -> int:
     point = {"ice": args.ice, "angle_deg": args.angle_deg, "kp": args.kp, "ki": args.ki, "kd": args.kd}
     if args.verify is not None:
         check_positive_int(args.verify, "--verify")
-    from . import fixes
-    from .reference_model import REFERENCE_DATASET, reference_model
+    from .fixes.fix import adaptive_fix, counterfactual_fix, verify
+    from .regions.reference_model import REFERENCE_DATASET, reference_model
 
     model = reference_model(seed=args.seed)
     options = dict(eta=args.eta, reading=args.reading, confidence=args.confidence, method=args.method,
                    seed=args.seed, ice_midpoint=args.ice_midpoint)
     if args.counterfactual is None:
-        fix = fixes.adaptive_fix(model, point, **options)
+        fix = adaptive_fix(model, point, **options)
     else:
-        fix = fixes.counterfactual_fix(model, point, free=tuple(args.counterfactual.split(",")), **options)
+        fix = counterfactual_fix(model, point, free=tuple(args.counterfactual.split(",")), **options)
     print(f"model: the book's performance model (GP on {REFERENCE_DATASET})")
     print(fix.summary())
     print(fix.table().to_string())
     if args.verify is not None and fix.found:
         print(f"re-simulating the fix {args.verify} times ...", file=sys.stderr)
-        print(fixes.verify(fix, n=args.verify, seed=args.seed, n_jobs=args.n_jobs, progress=True).summary())
+        print(verify(fix, n=args.verify, seed=args.seed, n_jobs=args.n_jobs, progress=True).summary())
     elif args.verify is not None:
         print("nothing to verify: no fix was found")
     return 0 if fix.found else 1
@@ -182,12 +175,12 @@ def _predict(args) -> int:
             raise ValueError(f"--json must end in .json; got {out.name!r}")
         if out.parent.exists() and not out.parent.is_dir():
             raise ValueError(f"--json {out} lies below {out.parent}, which is a file, not a folder")
-    from . import physical_predictor
+    from .mapping.predictor import CALIBRATION_K, default_predictor, read_image
 
-    image, note = physical_predictor.read_image(args.image)
+    image, note = read_image(args.image)
     if note is not None:
         print(f"note: {note}", file=sys.stderr)
-    predictor = physical_predictor.default_predictor(method=args.method, ice=args.ice, n_samples=n_samples)
+    predictor = default_predictor(method=args.method, ice=args.ice, n_samples=n_samples)
     row = predictor.predict(image, gains).iloc[0]
     eta = predictor.eta
     result = {
@@ -198,7 +191,7 @@ def _predict(args) -> int:
         "in_region": bool(row["in_region"]), "gains": gains, "method": args.method, "ice_reading": args.ice,
         "note": note,
     }
-    print(f"image: {args.image} (map: {args.method}, calibrated on {physical_predictor.CALIBRATION_K} "
+    print(f"image: {args.image} (map: {args.method}, calibrated on {CALIBRATION_K} "
           f"labelled physical images)")
     print(f"ice: {result['ice']} (the ice line reads {result['ice_value']:.2f}, ice at >= 0.5; "
           f"P[ice | image] = {result['ice_probability']:.2f})")
@@ -219,7 +212,7 @@ def _predict(args) -> int:
 
 
 def _data(args) -> int:
-    from .datasets import DATASETS, make_dataset
+    from .runs.datasets import DATASETS, make_dataset
 
     names = args.names or list(DATASETS)
     unknown = [n for n in names if n not in DATASETS]
@@ -237,7 +230,7 @@ def _model(args) -> int:
 
     if args.out is not None and Path(args.out).suffix != ".pt":
         raise ValueError(f"--out must end in .pt (a torch checkpoint); got {Path(args.out).name!r}")
-    from .pretrained import train_pretrained
+    from .features.pretrained import train_pretrained
 
     path = train_pretrained(args.out)
     print(f"Beta-VAE -> {path}")

@@ -2,7 +2,7 @@
 
 A check of the paper's claims states, before it is computed, what its value must
 satisfy, as a short string a reader can read in a table. The phenomena checks
-(:mod:`attainment_lite.phenomena`) and the book's claims
+(:mod:`attainment_lite.sim.phenomena`) and the book's claims
 (:mod:`attainment_lite.booktools.claims`) share this one grammar.
 """
 

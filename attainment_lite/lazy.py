@@ -1,6 +1,6 @@
 """Modules imported on first use, for modules that worker processes import.
 
-A sweep worker imports :mod:`attainment_lite.sweep` (and through it the trials
+A sweep worker imports :mod:`attainment_lite.runs.sweep` (and through it the trials
 schema) to run chunks of trials; deferring pandas until a table is actually built
 spares each worker process about half a second of start-up, which matters for
 short sweeps.

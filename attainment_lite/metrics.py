@@ -9,8 +9,9 @@ True/False or 0/1 (success); probabilities are of success.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
-from .validation import check_positive_int
+from .validation import check_positive_int, check_probability, check_seed
 
 __all__ = ["check_outcomes", "trial_log_losses", "log_loss", "wilson_interval", "brier_score", "log_loss_difference", "reliability_table",
            "expected_calibration_error"]
@@ -91,8 +92,6 @@ def log_loss_difference(y, p_reference, p_model, *, n_boot: int = 2000, seed: in
     better), ``low`` and ``high`` (the percentile interval at ``level``, resampling trials
     with both models' losses kept together) and ``n`` (trials).
     """
-    from .validation import check_probability, check_seed
-
     check_positive_int(n_boot, "n_boot")
     level = check_probability(level, "level")
     ya, pr = _yp(y, p_reference)
@@ -107,8 +106,6 @@ def log_loss_difference(y, p_reference, p_model, *, n_boot: int = 2000, seed: in
 
 def reliability_table(y, p, n_bins: int = 10):
     """Equal-width bins of p: mean predicted probability, observed success rate and count per bin."""
-    import pandas as pd
-
     ya, pa = _yp(y, p)
     n_bins = check_positive_int(n_bins, "n_bins")
     idx = np.minimum((pa * n_bins).astype(int), n_bins - 1)

@@ -4,7 +4,7 @@ A point x = (ice, angle_deg, kp, ki, kd) joins the world's features z = (ice,
 angle_deg) and the controller's gains θ = (kp, ki, kd). Each axis has two ranges:
 
 - its *limits*, what a trial may hold at all (a gain of 0 is a legal trial); the
-  trials schema (:mod:`attainment_lite.data`) checks every table against them;
+  trials schema (:mod:`attainment_lite.trials_table`) checks every table against them;
 - its *design range*, the part of X that the book samples and draws (the paper's
   space; Kp starts at 0.01 because a robot with no proportional gain never moves).
 

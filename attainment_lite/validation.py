@@ -3,7 +3,7 @@
 Like :mod:`sklearn.utils.validation`: every module checks its seeds, counts and
 bounded numbers here, so an error reads the same wherever it is raised -- it names
 the argument, what is expected, and the value given -- and a fix to a check is made
-once. Tables are checked by :func:`attainment_lite.data.validate_trials`, not here.
+once. Tables are checked by :func:`attainment_lite.trials_table.validate_trials`, not here.
 """
 
 from __future__ import annotations

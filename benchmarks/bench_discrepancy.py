@@ -20,6 +20,7 @@ import numpy as np
 
 from attainment_lite.discrepancy import explain, gain, load_emulators
 from attainment_lite.discrepancy.cases import draw_case, simulate_case
+from attainment_lite.discrepancy.explain import verdict_label
 
 BENCH_SEED = 20261215  # not a seed the tests draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
@@ -39,8 +40,8 @@ def run() -> dict:
         t = time.perf_counter()
         report = explain(measured, emulators, n_boot=2000, seed=0)
         diagnose_s.append(time.perf_counter() - t)
-        named = report["effect"] if report["verdict"] == "explained" else report["verdict"]
-        covered = (report["verdict"] == "explained" and report["effect"] == case.effect
+        named = verdict_label(report)
+        covered = (report["named"] == case.effect
                    and report["phi_interval"][0] <= case.phi <= report["phi_interval"][1])
         row = {"truth": case.effect or "nominal", "phi": case.phi, "named": named, "covered": covered}
         if report["verdict"] == "explained":

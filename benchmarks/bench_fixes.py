@@ -1,17 +1,17 @@
 """Fixes: validity on the model, distance against the oracle, time per query, and validity by re-simulation.
 
 On :data:`N_POINTS` failing points drawn from the committed sweeps (sweep400 and
-sweep2000, half on each surface; :func:`attainment_lite.fix_evaluation.failing_points`),
+sweep2000, half on each surface; :func:`attainment_lite.fixes.evaluation.failing_points`),
 every method looks for an adaptive fix (gains) and a counterfactual (angle) on the
 book's reference model; the dense oracle decides which points have a fix
-(:func:`~attainment_lite.fix_evaluation.compare_methods`, summarised by
-:func:`~attainment_lite.fix_evaluation.method_table`: validity re-checked on the model,
+(:func:`~attainment_lite.fixes.evaluation.compare_methods`, summarised by
+:func:`~attainment_lite.fixes.evaluation.method_table`: validity re-checked on the model,
 median distance over the oracle's, median ms per query after a warm-up).
 
 Re-simulation: :data:`N_RESIM` points with an adaptive fix, the ``"optimise"`` fix under
 the mean reading (p̂ ≥ 0.8) and the probabilistic one (P[p̂ > 0.8] ≥ 0.95), each
 re-simulated :data:`RESIM_TRIALS` times with the nominal simulator (both readings of a
-point on the same trial seeds; :func:`~attainment_lite.fix_evaluation.resimulated_validity`).
+point on the same trial seeds; :func:`~attainment_lite.fixes.evaluation.resimulated_validity`).
 Rates are over the points that have both fixes, with the Wilson interval of the pooled
 trials, and the margin's cost in distance.
 
@@ -27,10 +27,10 @@ import time
 import numpy as np
 import pandas as pd
 
-from attainment_lite import fix_evaluation
-from attainment_lite.datasets import load_dataset
+from attainment_lite.fixes import evaluation
+from attainment_lite.runs.datasets import load_dataset
 from attainment_lite.metrics import wilson_interval
-from attainment_lite.reference_model import reference_model
+from attainment_lite.regions.reference_model import reference_model
 
 BENCH_SEED = 20261216  # not a seed the tests or the chapter draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
@@ -44,14 +44,14 @@ def run() -> list:
     t0 = time.perf_counter()
     model = reference_model()
     trials = pd.concat([load_dataset("sweep400"), load_dataset("sweep2000")])
-    points = fix_evaluation.failing_points(model, trials, N_POINTS, eta=ETA, seed=BENCH_SEED)
-    comparison = fix_evaluation.compare_methods(model, points, eta=ETA, seed=BENCH_SEED, progress=True)
-    table = fix_evaluation.method_table(comparison)
+    points = evaluation.failing_points(model, trials, N_POINTS, eta=ETA, seed=BENCH_SEED)
+    comparison = evaluation.compare_methods(model, points, eta=ETA, seed=BENCH_SEED, progress=True)
+    table = evaluation.method_table(comparison)
     search_s = time.perf_counter() - t0
 
     with_fix = comparison.query("kind == 'adaptive' and method == 'oracle' and has_fix == True")["point"]
     chosen = np.random.default_rng(BENCH_SEED).permutation(with_fix.to_numpy())[:N_RESIM]
-    resim = fix_evaluation.resimulated_validity(model, points.loc[sorted(chosen)], n_trials=RESIM_TRIALS, eta=ETA,
+    resim = evaluation.resimulated_validity(model, points.loc[sorted(chosen)], n_trials=RESIM_TRIALS, eta=ETA,
                                                 confidence=CONFIDENCE, seed=BENCH_SEED, progress=True)
     both = resim.groupby("point").filter(lambda g: len(g) == 2)
     figures = {}

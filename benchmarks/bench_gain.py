@@ -24,7 +24,7 @@ import numpy as np
 from attainment_lite.discrepancy import explain, gain, load_emulators
 from attainment_lite.discrepancy.held_out import score_models
 from attainment_lite.discrepancy.cases import draw_case, simulate_case
-from attainment_lite.measured import measure_twin, validate_measured
+from attainment_lite.runs.measured import measure_twin, validate_measured
 
 from .bench_discrepancy import BENCH_SEED
 
@@ -41,10 +41,10 @@ def _case_row(case, emulators) -> dict:
     measured = simulate_case(case)
     report = explain(measured, emulators, n_boot=2000, seed=0)
     row = {"seed": case.seed, "truth": case.effect, "phi": round(case.phi, 4), "verdict": report["verdict"],
-           "named": report["effect"]}
-    if report["verdict"] != "explained":
+           "named": report["named"]}
+    if not isinstance(report["named"], str):  # single effects only here (bench_pairs measures pairs)
         return row
-    g = gain(measured, emulators, report["effect"], n_design=DESIGN_N, seed=0, progress=False)
+    g = gain(measured, emulators, report["named"], n_design=DESIGN_N, seed=0, progress=False)
     fresh = validate_measured(measure_twin(case.effects(), N_FRESH, case.seed + FRESH_SEED_OFFSET,
                                            progress=False), min_trials=1)
     for label, table in (("split", g["table"]), ("fresh", score_models(g["fitted"], fresh, seed=0))):

@@ -48,9 +48,9 @@ def _draw_pair(rng) -> dict:
 
 
 def _foreign_runner(kind: str):
-    from attainment_lite.effects import Twin
-    from attainment_lite.trial import run_trial
-    from attainment_lite.world import WorldConfig
+    from attainment_lite.sim.effects import Twin
+    from attainment_lite.sim.trial import run_trial
+    from attainment_lite.sim.world import WorldConfig
 
     if kind == "friction_spread":
         return Twin(world=WorldConfig(friction_spread=0.4))
@@ -58,9 +58,9 @@ def _foreign_runner(kind: str):
 
 
 def _measure(runner, n: int, seed: int):
-    from attainment_lite.designs import sobol_design
-    from attainment_lite.measured import validate_measured
-    from attainment_lite.sweep import run_sweep
+    from attainment_lite.runs.designs import sobol_design
+    from attainment_lite.runs.measured import validate_measured
+    from attainment_lite.runs.sweep import run_sweep
 
     trials = run_sweep(sobol_design(n, seed=seed), runner=runner, n_jobs=2, progress=False)
     return validate_measured(trials[[*AXES, "success"]], min_trials=1)
@@ -68,16 +68,16 @@ def _measure(runner, n: int, seed: int):
 
 def _outcome(report: dict, truth: dict) -> str:
     """right / half_right / wrong / not_named, against the set of true effects (empty: none catalogued)."""
-    pair = report.get("pair")
-    if pair is not None and pair["named"]:
-        return "right" if set(pair["effects"]) == set(truth) else "wrong"
-    if report["verdict"] == "explained":
-        return "half_right" if report["effect"] in truth else "wrong"
+    named = report["named"]
+    if isinstance(named, list):
+        return "right" if set(named) == set(truth) else "wrong"
+    if named is not None:
+        return "half_right" if named in truth else "wrong"
     return "not_named"
 
 
 def run() -> dict:
-    from attainment_lite.effects import Twin
+    from attainment_lite.sim.effects import Twin
 
     rng = np.random.default_rng(BENCH_SEED)
     emulators = load_emulators()

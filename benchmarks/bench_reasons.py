@@ -29,7 +29,8 @@ import numpy as np
 from attainment_lite.discrepancy import explain, load_emulators
 from attainment_lite.discrepancy.cases import draw_case, simulate_case
 from attainment_lite.discrepancy.emulator import NOMINAL
-from attainment_lite.discrepancy.reasons import ReasonModel, reason_check
+from attainment_lite.discrepancy.explain import verdict_label
+from attainment_lite.discrepancy.reasons import ReasonModel, load_reason_model, reason_check
 from attainment_lite.space import AXES
 
 BENCH_SEED = 20270303  # not a seed the tests draw from
@@ -39,9 +40,9 @@ ALPHA = 0.05
 
 
 def _outside_runner(group: str):
-    from attainment_lite.effects import Twin
-    from attainment_lite.trial import run_trial
-    from attainment_lite.world import WorldConfig
+    from attainment_lite.sim.effects import Twin
+    from attainment_lite.sim.trial import run_trial
+    from attainment_lite.sim.world import WorldConfig
 
     if group == "ramp_friction":
         return Twin(world=WorldConfig(ramp_friction=0.45))
@@ -49,9 +50,9 @@ def _outside_runner(group: str):
 
 
 def _simulate_outside(group: str, seed: int):
-    from attainment_lite.designs import sobol_design
-    from attainment_lite.measured import validate_measured
-    from attainment_lite.sweep import run_sweep
+    from attainment_lite.runs.designs import sobol_design
+    from attainment_lite.runs.measured import validate_measured
+    from attainment_lite.runs.sweep import run_sweep
 
     trials = run_sweep(sobol_design(N_MEASURED, seed=seed), runner=_outside_runner(group), n_jobs=2, progress=False)
     return validate_measured(trials[[*AXES, "success", "failure_reason"]], min_trials=1)
@@ -59,7 +60,7 @@ def _simulate_outside(group: str, seed: int):
 
 def _holdout_level(n_folds: int = 4, n_boot: int = 1000) -> dict:
     """The check's rejection rate on committed runs' held-out failures, at each run's own φ."""
-    from attainment_lite.datasets import load_dataset
+    from attainment_lite.runs.datasets import load_dataset
 
     runs = load_dataset("emulators")
     points = np.array(sorted(runs["point_id"].unique()))
@@ -86,18 +87,19 @@ def run() -> dict:
     n_catalogue, n_outside = (4, 2) if QUICK else (20, 10)
     rng = np.random.default_rng(BENCH_SEED)
     emulators = load_emulators()
+    reasons = load_reason_model()
     cases = ([("catalogue", draw_case(rng, n=N_MEASURED)) for _ in range(n_catalogue)]
              + [(g, int(rng.integers(0, 2**31 - 1))) for g in ("ramp_friction", "wheel_inertia") for _ in range(n_outside)])
     rows, check_s = [], []
     for group, case in cases:
         measured = simulate_case(case) if group == "catalogue" else _simulate_outside(group, case)
         t = time.perf_counter()
-        report = explain(measured, emulators, n_boot=2000, seed=0)
+        report = explain(measured, emulators, n_boot=2000, seed=0, reasons=reasons)
         check_s.append(time.perf_counter() - t)
         rc = report["reason_check"]
         truth = case.effect if group == "catalogue" else group
         rows.append({"group": group, "truth": truth, "phi": case.phi if group == "catalogue" else None,
-                     "named": report["effect"] if report["verdict"] == "explained" else report["verdict"],
+                     "named": verdict_label(report),
                      "best": rc["best_effect"], "reason_p": rc["p_value"], "rejects": not rc["agrees"],
                      "counts_p": rc["counts_p_value"], "counts_rejects": rc["counts_p_value"] < ALPHA,
                      "favoured": rc["favoured"], "n_failures": rc["n_failures"]})

@@ -19,8 +19,8 @@ Rows (``n``, ``method``, ``data``, ``fit_s``, ``predict_s``, ``log_loss``, ``bri
   against n, across its inference paths (``inference`` is the fitted ``method_``):
   n = 1000, 1500, 2048 on seeded subsets of ``sweep2000`` (held out on ``sweep400``),
   n = 3000, 5000, 20 000 on synthetic outcomes (below; held out on 20 000 synthetic
-  points): 20 000 is past ``regions.EXACT_MAX_N``, on the minibatch path.
-* n = 10^4 (the full-batch variational path's largest size, ``regions.EXACT_MAX_N``)
+  points): 20 000 is past ``performance_model.EXACT_MAX_N``, on the minibatch path.
+* n = 10^4 (the full-batch variational path's largest size, ``performance_model.EXACT_MAX_N``)
   and 10^5 (the minibatch sparse path): **synthetic** outcomes, not simulated: y ~ Bernoulli(σ(2 g(x)))
   with g a smooth function shaped like the simulator's (success needs Kp above a
   threshold that rises with the angle, falls with the angle and with ice; Ki, Kd
@@ -46,9 +46,10 @@ import numpy as np
 import pandas as pd
 from scipy import special
 
-from attainment_lite import metrics, regions
-from attainment_lite.datasets import load_dataset
-from attainment_lite.regions import PerformanceModel
+from attainment_lite import metrics
+from attainment_lite.regions import performance_model
+from attainment_lite.runs.datasets import load_dataset
+from attainment_lite.regions.performance_model import PerformanceModel
 from attainment_lite.space import AXES
 
 #: n = 400 timings are the median of this many runs: single runs on a shared
@@ -116,7 +117,7 @@ def _sklearn_row(method, X, y, X_test, y_test, grid, repeats: int) -> dict:
     from sklearn.gaussian_process import GaussianProcessClassifier, GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-    scale = lambda A: regions._scale(regions._check_X(A))  # noqa: E731 - the model's own scaling
+    scale = lambda A: performance_model._scale(performance_model._check_X(A))  # noqa: E731 - the model's own scaling
     ard = ConstantKernel() * RBF(length_scale=np.ones(5))
     if method == "sklearn_gpr":
         fit = lambda: GaussianProcessRegressor(ard + WhiteKernel(), random_state=0).fit(  # noqa: E731

@@ -8,7 +8,8 @@ import time
 # Benchmarks time processes, not threads: one BLAS thread per process.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from attainment_lite import designs, sweep, trial  # noqa: E402
+from attainment_lite.runs import designs, sweep
+from attainment_lite.sim import trial  # noqa: E402
 
 
 def _timed_sweep(design, n_jobs: int) -> float:

@@ -6,9 +6,9 @@ import time
 
 import torch
 
-from attainment_lite import vae
-from attainment_lite.features import readout_on_halves
-from attainment_lite.pretrained import RECIPE, heldout_images, load_pretrained, training_images
+from attainment_lite.features import vae
+from attainment_lite.features.readout import readout_on_halves
+from attainment_lite.features.pretrained import RECIPE, heldout_images, load_pretrained, training_images
 
 
 def run() -> dict:

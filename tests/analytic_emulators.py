@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 from scipy import special
 
-from attainment_lite.designs import sobol_design
+from attainment_lite.runs.designs import sobol_design
 from attainment_lite.space import AXES
 
 # effect -> (nominal φ, prior); each acts in its own part of X (its signature)

@@ -1,14 +1,18 @@
-"""The package's imports follow its architecture map (docs/ARCHITECTURE.md).
+"""The package's imports follow its architecture map (docs/ARCHITECTURE.md), module by module.
 
-Every module is in the map and in ``attainment_lite/__init__.py``'s list; each
-imports only the modules its row allows; the imports form no cycle; and no science
-module imports the book machinery or the command line.
+The map is a sequence of layers (its sections, top of the page first), each a table of
+modules by dotted name (``sim.world``). Every module of the package is in the map; each
+imports only what its row allows; every permission is used; every permission names a
+module below its row (an earlier layer, or an earlier row of the same layer); the
+imports form no cycle; no science module imports the entry points; a subpackage's
+``__init__`` imports only its own modules; the package docstring names every room.
 """
 
 from __future__ import annotations
 
 import ast
 import re
+from pathlib import Path
 
 import pytest
 
@@ -16,62 +20,83 @@ from conftest import ROOT
 
 PACKAGE = ROOT / "attainment_lite"
 MAP = ROOT / "docs" / "ARCHITECTURE.md"
-ENTRY_POINTS = {"cli", "booktools"}
+ENTRY_POINTS = ("cli", "booktools")
+_ROW = re.compile(r"^\| `([a-z_.]+)` \| [^|]+ \| ([^|]+) \|$")
 
 
-def _modules() -> dict[str, list]:
-    """Module name -> source files (a subpackage, such as booktools, is one module of the map)."""
-    out: dict[str, list] = {}
-    for path in sorted(PACKAGE.glob("*.py")):
-        if path.name != "__init__.py":
-            out[path.stem] = [path]
-    for init in sorted(PACKAGE.glob("*/__init__.py")):
-        out[init.parent.name] = sorted(init.parent.glob("*.py"))
-    return out
+def _name(path: Path) -> str:
+    """``attainment_lite/sim/world.py`` -> ``sim.world``; a subpackage's ``__init__`` -> ``sim``."""
+    parts = list(path.relative_to(PACKAGE).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _imports(path, *, in_subpackage: bool = False) -> set[str]:
-    """The package's modules that a file imports, at any depth of the file (inside functions too)."""
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    in_sub = in_subpackage
+FILES = {_name(p): p for p in sorted(PACKAGE.rglob("*.py")) if p != PACKAGE / "__init__.py"}
+SUBPACKAGES = {_name(p) for p in PACKAGE.glob("*/__init__.py")}
+MODULES = {name: path for name, path in FILES.items() if name not in SUBPACKAGES}
+
+
+def _resolve(path: Path, node: ast.ImportFrom) -> set[str]:
+    """The package's modules an ``ImportFrom`` names (``from . import designs`` names ``runs.designs``)."""
+    here = list(path.relative_to(PACKAGE).parts[:-1])
+    if node.level:
+        base = here[:len(here) - (node.level - 1)] if node.level > 1 else here
+    elif (node.module or "").split(".")[0] == "attainment_lite":
+        base = []
+    else:
+        return set()
+    module = (node.module or "").split(".")
+    if not node.level:
+        module = module[1:]
+    full = base + [m for m in module if m]
     found = set()
-    for node in ast.walk(tree):
+    for alias in node.names:
+        candidate = ".".join(full + [alias.name])
+        found.add(candidate if candidate in FILES else ".".join(full))
+    return found - {""}
+
+
+def imports_of(path: Path) -> set[str]:
+    """The package's modules a file imports, at any depth of the file (inside functions too)."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom):
-            if node.level:
-                # resolve relative to the package root: "." in the root, ".." in booktools
-                root_level = 2 if in_sub else 1
-                if node.level == root_level - 1:  # from .x inside a subpackage: itself
-                    found.add(path.parent.name)
-                    continue
-                head = (node.module or "").split(".")[0]
-                found.update([head] if head else [a.name for a in node.names])
-            elif (node.module or "").startswith("attainment_lite."):
-                found.add(node.module.split(".")[1])
-            elif node.module == "attainment_lite":
-                found.update(a.name for a in node.names)
+            found |= _resolve(path, node)
         elif isinstance(node, ast.Import):
-            for alias in node.names:
-                if alias.name.startswith("attainment_lite."):
-                    found.add(alias.name.split(".")[1])
-    return found - {"__version__"}
+            found |= {a.name.split(".", 1)[1] for a in node.names if a.name.startswith("attainment_lite.")}
+    return found - {_name(path)}
 
 
-def _map() -> dict[str, set[str]]:
-    rows = re.findall(r"^\| `([a-z_]+)` \| [^|]+ \| ([^|]+) \|$", MAP.read_text(encoding="utf-8"), re.M)
-    science = {name for name, _ in rows} - ENTRY_POINTS
-    allowed = {}
-    for name, cell in rows:
-        names = set(re.findall(r"`([a-z_]+)`", cell))
+def read_map(text: str) -> tuple[dict[str, set[str]], dict[str, tuple[int, int]], set[str]]:
+    """(module -> allowed modules, module -> (layer, row), modules allowed "any science module")."""
+    allowed, position, wildcard = {}, {}, set()
+    layer = row = 0
+    for line in text.splitlines():
+        if line.startswith("## "):
+            layer, row = layer + 1, 0
+            continue
+        m = _ROW.match(line)
+        if not m:
+            continue
+        name, cell = m.groups()
+        allowed[name] = set(re.findall(r"`([a-z_.]+)`", cell))
         if "any science module" in cell:
-            names |= science
-        allowed[name] = names
-    return allowed
+            wildcard.add(name)
+        position[name] = (layer, row)
+        row += 1
+    return allowed, position, wildcard
 
 
-MODULES = _modules()
-ALLOWED = _map()
-IMPORTS = {name: set().union(*(_imports(p, in_subpackage=p.parent != PACKAGE) for p in files)) - {name}
-           for name, files in MODULES.items()}
+def _is_entry_point(name: str) -> bool:
+    return name.split(".")[0] in ENTRY_POINTS
+
+
+ALLOWED, POSITION, WILDCARD = read_map(MAP.read_text(encoding="utf-8"))
+SCIENCE = {m for m in MODULES if not _is_entry_point(m)}
+IMPORTS = {name: imports_of(path) for name, path in FILES.items()}
+
+
+def _allowed(module: str) -> set[str]:
+    return ALLOWED.get(module, set()) | (SCIENCE if module in WILDCARD else set())
 
 
 def test_every_module_is_in_the_map_and_the_map_names_no_missing_module():
@@ -80,21 +105,49 @@ def test_every_module_is_in_the_map_and_the_map_names_no_missing_module():
         f"in the map, not the package: {sorted(set(ALLOWED) - set(MODULES))}")
 
 
-def test_the_package_docstring_names_every_module():
+def test_the_map_goes_one_level_deeper_than_the_rooms():
+    """The rooms are subpackages whose modules each have a row, not one row per room."""
+    assert {"sim", "runs", "features", "regions", "fixes", "mapping", "discrepancy", "booktools"} <= SUBPACKAGES
+    assert all(any(m.startswith(f"{s}.") for m in ALLOWED) for s in SUBPACKAGES)
+
+
+def test_the_package_docstring_names_every_room_and_top_level_module():
     doc = ast.get_docstring(ast.parse((PACKAGE / "__init__.py").read_text(encoding="utf-8")))
     named = set(re.findall(r"``([a-z_]+)``", doc))
-    assert set(MODULES) <= named, f"attainment_lite/__init__.py does not name {sorted(set(MODULES) - named)}"
+    rooms = {m for m in FILES if "." not in m}
+    assert rooms <= named, f"attainment_lite/__init__.py does not name {sorted(rooms - named)}"
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))
 def test_module_imports_only_what_the_map_allows(module):
-    extra = IMPORTS[module] - ALLOWED.get(module, set())
+    extra = IMPORTS[module] - _allowed(module)
     assert not extra, f"{module} imports {sorted(extra)}, which docs/ARCHITECTURE.md does not allow it"
 
 
+@pytest.mark.parametrize("module", sorted(set(ALLOWED) - WILDCARD))
+def test_every_permission_in_the_map_is_used(module):
+    unused = ALLOWED[module] - IMPORTS.get(module, set())
+    assert not unused, f"docs/ARCHITECTURE.md lets {module} import {sorted(unused)}, which it does not"
+
+
+@pytest.mark.parametrize("module", sorted(set(ALLOWED) - WILDCARD))
+def test_every_permission_points_below_its_row(module):
+    """Layer order: earlier layers, or earlier rows of the module's own layer."""
+    unknown = ALLOWED[module] - set(POSITION)
+    assert not unknown, f"{module}'s row allows {sorted(unknown)}, which the map does not list"
+    above = sorted(m for m in ALLOWED[module] if POSITION[m] >= POSITION[module])
+    assert not above, f"{module}'s row allows {above}, which the map places at or above it"
+
+
+@pytest.mark.parametrize("package", sorted(SUBPACKAGES))
+def test_a_subpackage_init_imports_only_its_own_modules(package):
+    foreign = {m for m in IMPORTS[package] if not m.startswith(f"{package}.")}
+    assert not foreign, f"{package}/__init__.py imports {sorted(foreign)}"
+
+
 def test_science_modules_never_import_the_entry_points():
-    offenders = {m: IMPORTS[m] & ENTRY_POINTS for m in MODULES if m not in ENTRY_POINTS and IMPORTS[m] & ENTRY_POINTS}
-    assert not offenders, offenders
+    offenders = {m: sorted(i for i in IMPORTS[m] if _is_entry_point(i)) for m in SCIENCE}
+    assert not {m: v for m, v in offenders.items() if v}
 
 
 def test_the_imports_form_no_cycle():
@@ -105,18 +158,34 @@ def test_the_imports_form_no_cycle():
         for nxt in sorted(IMPORTS.get(node, ())):
             if state.get(nxt) == 1:
                 raise AssertionError("import cycle: " + " -> ".join(path + [node, nxt]))
-            if nxt in MODULES and state.get(nxt) is None:
+            if nxt in FILES and state.get(nxt) is None:
                 visit(nxt, path + [node])
         state[node] = 2
 
-    for module in sorted(MODULES):
+    for module in sorted(FILES):
         if state.get(module) is None:
             visit(module, [])
 
 
-def test_the_map_check_sees_a_forbidden_import(tmp_path):
-    """Negative control: a deferred import that the map forbids (space may import nothing) is found."""
-    copy = tmp_path / "space.py"
-    copy.write_text((PACKAGE / "space.py").read_text(encoding="utf-8")
-                    + "\n\ndef _f():\n    from .regions import PerformanceModel\n", encoding="utf-8")
-    assert "regions" in _imports(copy) and "regions" not in ALLOWED["space"]
+def test_the_map_check_sees_a_forbidden_deferred_import(tmp_path):
+    """Negative control: a deferred import the map forbids (space may import nothing) is found."""
+    copy = tmp_path / "attainment_lite" / "space.py"
+    copy.parent.mkdir()
+    copy.write_text(MODULES["space"].read_text(encoding="utf-8")
+                    + "\n\ndef _f():\n    from .regions.performance_model import PerformanceModel\n", encoding="utf-8")
+    global PACKAGE
+    saved, PACKAGE = PACKAGE, copy.parent
+    try:
+        found = imports_of(copy)
+    finally:
+        PACKAGE = saved
+    assert "regions.performance_model" in found and "regions.performance_model" not in ALLOWED["space"]
+
+
+def test_the_layer_check_sees_a_permission_pointing_up():
+    """Negative control: a row that allows a module of a later layer is caught by the order check."""
+    text = MAP.read_text(encoding="utf-8").replace(
+        "| `sim.world` | the PyBullet world: ground, ramp, ice patch, Husky, cameras, rendering | `validation` |",
+        "| `sim.world` | the PyBullet world | `validation`, `runs.sweep` |")
+    allowed, position, _ = read_map(text)
+    assert any(position[m] >= position["sim.world"] for m in allowed["sim.world"])

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from attainment_lite.controller import PIDGains, WheelSpeedPID
+from attainment_lite.sim.controller import PIDGains, WheelSpeedPID
 
 W_MAX = 6.0
 TAU = 80.0

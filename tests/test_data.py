@@ -1,4 +1,4 @@
-"""Tests of attainment_lite.data: the trials schema, its validator, load and save."""
+"""Tests of attainment_lite.trials_table: the trials schema, its validator, load and save."""
 
 from __future__ import annotations
 
@@ -10,18 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from attainment_lite.data import (
-    FAILURE_REASONS,
-    INPUT_COLUMNS,
-    KEY_COLUMNS,
-    OPTIONAL_COLUMNS,
-    OUTCOME_COLUMNS,
-    RADIANS_MAX,
-    TRIALS_SCHEMA,
-    load_trials,
-    save_trials,
-    validate_trials,
-)
+from attainment_lite.trials_table import (FAILURE_REASONS, INPUT_COLUMNS, KEY_COLUMNS, OPTIONAL_COLUMNS,
+    OUTCOME_COLUMNS, RADIANS_MAX, TRIALS_SCHEMA, load_trials, save_trials, validate_trials)
 
 # Derandomised: CI sees the same 60 examples on every run (a random search once found a
 # real bug here, now a regression test; explore more with --hypothesis-seed or more examples).
@@ -306,7 +296,7 @@ def test_non_dataframe_and_duplicate_columns_are_refused():
 
 
 def _real_trials(n=12) -> pd.DataFrame:
-    from attainment_lite.datasets import load_dataset
+    from attainment_lite.runs.datasets import load_dataset
 
     return load_dataset("sweep400").head(n).copy()
 

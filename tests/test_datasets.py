@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from attainment_lite import designs, provenance
-from attainment_lite.datasets import DATASETS, dataset_path, load_dataset
-from attainment_lite.effects import Twin
-from attainment_lite.trial import run_trial
+from attainment_lite.runs import designs, provenance
+from attainment_lite.runs.datasets import DATASETS, dataset_path, load_dataset
+from attainment_lite.sim.effects import Twin
+from attainment_lite.sim.trial import run_trial
 
 OUTCOMES = ["success", "failure_reason", "time_s", "progress_m", "progress_fraction", "lateral_m"]
 
@@ -38,7 +38,13 @@ def test_a_few_committed_rows_regenerate_exactly(name):
         got = runner(row.ice, row.angle_deg, row.kp, row.ki, row.kd, row.seed).to_dict()
         for column in OUTCOMES:
             want = getattr(row, column)
-            assert got[column] == (want.item() if isinstance(want, np.generic) else want), (name, row.trial_id, column)
+            want = want.item() if isinstance(want, np.generic) else want
+            if isinstance(want, float):
+                # the same physics to the last few bits: a contact solver's sum can differ by an ulp
+                # between processes (seen: 1.2e-16 m in progress_m), never by a physical amount
+                assert got[column] == pytest.approx(want, rel=1e-12, abs=1e-12), (name, row.trial_id, column)
+            else:
+                assert got[column] == want, (name, row.trial_id, column)
 
 
 @pytest.mark.parametrize("name", [n for n, spec in DATASETS.items() if spec.kind == "measured"])

@@ -1,4 +1,4 @@
-"""Tests of attainment_lite.designs: grid, Sobol, LHS and point designs, trial ids."""
+"""Tests of attainment_lite.runs.designs: grid, Sobol, LHS and point designs, trial ids."""
 
 from __future__ import annotations
 
@@ -6,9 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.data import TRIALS_SCHEMA, validate_trials
-from attainment_lite.data import make_trial_ids
-from attainment_lite.designs import DESIGN_COLUMNS, grid_design, lhs_design, points_design, sobol_design
+from attainment_lite.trials_table import TRIALS_SCHEMA, make_trial_ids, validate_trials
+from attainment_lite.runs.designs import DESIGN_COLUMNS, grid_design, lhs_design, points_design, sobol_design
 from attainment_lite.space import AXES, DESIGN_SPACE
 
 

@@ -13,8 +13,9 @@ import pandas as pd
 import pytest
 from scipy import special
 
-from attainment_lite.designs import sobol_design
+from attainment_lite.runs.designs import sobol_design
 from attainment_lite.discrepancy import detect, explain, fit_effects
+from attainment_lite.discrepancy import emulator as emulator_module, held_out as held_out_module
 from attainment_lite.space import AXES
 
 from analytic_emulators import EFFECTS, AnalyticEmulators, true_logit, draw_measured
@@ -101,8 +102,8 @@ def test_diagnose_prints_the_verdict_and_writes_the_json(tmp_path, monkeypatch, 
         return {"effect": effect, "phi_train": 2.9, "n_train": 133, "n_test": 67, "n_design": kwargs["n_design"],
                 "log_loss_gain": 0.3, "log_loss_gain_interval": [0.1, 0.5], "table": table, "extension": object()}
 
-    monkeypatch.setattr(discrepancy, "load_emulators", lambda: emulators)
-    monkeypatch.setattr(discrepancy, "gain", fake_gain)
+    monkeypatch.setattr(emulator_module, "load_emulators", lambda: emulators)
+    monkeypatch.setattr(held_out_module, "gain", fake_gain)
     path = tmp_path / "measured.csv"
     draw_measured(200, seed=6, shifts={"steep": 3.0}).to_csv(path, index=False)
     assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.json"), "--n-boot", "300",

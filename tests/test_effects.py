@@ -2,10 +2,10 @@ import pickle
 
 import pytest
 
-from attainment_lite import designs, sweep
-from attainment_lite.effects import EFFECTS, Twin
-from attainment_lite.trial import TrialConfig, run_trial
-from attainment_lite.world import WorldConfig
+from attainment_lite.runs import designs, sweep
+from attainment_lite.sim.effects import EFFECTS, Twin
+from attainment_lite.sim.trial import TrialConfig, run_trial
+from attainment_lite.sim.world import WorldConfig
 
 POINTS = [(1, 14.0, 0.5, 1e-5, 0.0, 3), (0, 24.0, 1.0, 0.0, 0.0, 4), (1, 8.0, 1.6, 0.02, 0.005, 5)]
 

@@ -25,10 +25,10 @@ from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_sco
 from sklearn.utils import get_tags
 from sklearn.utils.estimator_checks import check_estimator
 
-from attainment_lite.datasets import load_dataset
-from attainment_lite.features import LatentReadout
-from attainment_lite.mapping import LinearFeatureMap
-from attainment_lite.regions import PerformanceModel
+from attainment_lite.runs.datasets import load_dataset
+from attainment_lite.features.readout import LatentReadout
+from attainment_lite.mapping.maps import LinearFeatureMap
+from attainment_lite.regions.performance_model import PerformanceModel
 from attainment_lite.space import AXES
 
 

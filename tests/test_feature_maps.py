@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from attainment_lite.feature_maps import (ICE_MIDPOINT, PhysicalFeatureMap, calibration_factors, four_image_map,
-                                          paper_lines)
+from attainment_lite.mapping.maps import (ICE_MIDPOINT, PhysicalFeatureMap, calibration_factors,
+    four_image_map, paper_lines)
 
 D = 10            # latent columns
 ICE, ANGLE = 1, 3  # the chosen latents

@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from attainment_lite.features import LatentReadout, angle_fit, ice_accuracy, region_cost
-from attainment_lite.images import images_for_features, make_images
+from attainment_lite.features.readout import LatentReadout, angle_fit, ice_accuracy, region_cost
+from attainment_lite.features.images import images_for_features, make_images
 
 from conftest import synthetic_latents
 
@@ -115,15 +115,15 @@ def test_readout_gives_ice_as_0_or_1_and_its_probability_by_name():
 
 
 def test_learned_features_write_ice_as_0_or_1_and_keep_the_probability_and_the_truth(monkeypatch):
-    import attainment_lite.images
-    import attainment_lite.vae
-    from attainment_lite.features import learned_features
+    import attainment_lite.features.images
+    import attainment_lite.features.vae
+    from attainment_lite.features.readout import learned_features
 
     z, f = _synthetic_latents()
     readout = LatentReadout(ice_latent=2, angle_latent=5).fit(z[:300], f.iloc[:300])
     trials = f.iloc[300:320].assign(kp=1.0, ki=0.0, kd=0.0, success=True)
-    monkeypatch.setattr(attainment_lite.images, "images_for_features", lambda feats, seed, n_jobs: (feats, feats))
-    monkeypatch.setattr(attainment_lite.vae, "encode", lambda model, images: z[300:320])
+    monkeypatch.setattr(attainment_lite.features.images, "images_for_features", lambda feats, seed, n_jobs: (feats, feats))
+    monkeypatch.setattr(attainment_lite.features.vae, "encode", lambda model, images: z[300:320])
     seen = learned_features(trials, None, readout, seed=0)
     assert set(seen["ice"]) <= {0, 1} and seen["ice"].dtype.kind == "i"
     np.testing.assert_array_equal(seen["ice"], (seen["ice_probability"] >= 0.5).astype(int))

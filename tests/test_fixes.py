@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import special
 
-from attainment_lite import fixes
+from attainment_lite.fixes.fix import METHODS, adaptive_fix, counterfactual_fix, find_fix, verify
 from attainment_lite.metrics import wilson_interval
 from attainment_lite.space import AXES, DESIGN_SPACE, GAIN_AXES
 
@@ -49,10 +49,10 @@ def _expected_gain_fix(radius):
     return c + radius * (u0 - c) / np.linalg.norm(u0 - c), np.linalg.norm(u0 - c) - radius
 
 
-@pytest.mark.parametrize("method", fixes.METHODS)
+@pytest.mark.parametrize("method", METHODS)
 def test_adaptive_fix_finds_the_known_nearest_point_of_a_ball(method):
     model = BallModel(CENTRE, radius=0.3)
-    fix = fixes.adaptive_fix(model, FAILING, method=method)
+    fix = adaptive_fix(model, FAILING, method=method)
     u_expected, d_expected = _expected_gain_fix(0.3)
     assert fix.found and fix.kind == "adaptive"
     assert fix.p_after >= 0.8 > fix.p_before
@@ -66,17 +66,17 @@ def test_adaptive_fix_finds_the_known_nearest_point_of_a_ball(method):
 
 def test_probabilistic_reading_asks_for_a_margin_and_moves_farther():
     model = BallModel(CENTRE, radius=0.3, margin=0.05)
-    mean = fixes.adaptive_fix(model, FAILING, reading="mean")
-    prob = fixes.adaptive_fix(model, FAILING, reading="probabilistic", confidence=0.95)
+    mean = adaptive_fix(model, FAILING, reading="mean")
+    prob = adaptive_fix(model, FAILING, reading="probabilistic", confidence=0.95)
     assert prob.found and prob.reading_after >= 0.95
     assert prob.distance == pytest.approx(mean.distance + 0.05, abs=0.005)
 
 
-@pytest.mark.parametrize("method", fixes.METHODS)
+@pytest.mark.parametrize("method", METHODS)
 def test_counterfactual_moves_the_angle_only(method):
     model = BallModel(dict(CENTRE, kp=0.2, ki=0.01, kd=0.002), radius=0.2)  # ball centred on the gains of x
     x = dict(FAILING, angle_deg=25.0)
-    fix = fixes.counterfactual_fix(model, x, free=("angle_deg",), method=method)
+    fix = counterfactual_fix(model, x, free=("angle_deg",), method=method)
     # nearest: angle 10 + 0.2 * 30 = 16 deg
     assert fix.found and fix.x_fix["angle_deg"] == pytest.approx(16.0, abs=0.05)
     assert all(fix.x_fix[a] == x[a] for a in AXES if a != "angle_deg")
@@ -85,34 +85,34 @@ def test_counterfactual_moves_the_angle_only(method):
 
 def test_ice_is_tried_as_zero_and_one_never_a_fraction():
     model = BallModel(dict(FAILING, ice=0.0), radius=0.1)  # only the ice-free ramp at x's angle attains
-    fix = fixes.counterfactual_fix(model, FAILING, free=("ice", "angle_deg"))
+    fix = counterfactual_fix(model, FAILING, free=("ice", "angle_deg"))
     assert fix.found and fix.x_fix["ice"] == 0.0
     assert fix.distance == pytest.approx(1.0, abs=1e-9)  # removing the ice costs one design range
-    only_ice = fixes.counterfactual_fix(model, FAILING, free=("ice",))
+    only_ice = counterfactual_fix(model, FAILING, free=("ice",))
     assert only_ice.x_fix["ice"] == 0.0 and only_ice.moved == ("ice",)
 
 
 def test_a_continuous_ice_reading_is_thresholded_at_the_midpoint():
     model = BallModel(CENTRE, radius=0.3)
-    fix = fixes.adaptive_fix(model, dict(FAILING, ice=0.53), ice_midpoint=0.5)
+    fix = adaptive_fix(model, dict(FAILING, ice=0.53), ice_midpoint=0.5)
     assert fix.x["ice"] == 1.0 and fix.ice_reading == 0.53
-    assert fixes.adaptive_fix(model, dict(FAILING, ice=1.09), ice_midpoint=0.5).x["ice"] == 1.0  # the paper's reading
-    assert fixes.adaptive_fix(model, dict(FAILING, ice=0.47), ice_midpoint=0.5).x["ice"] == 0.0
+    assert adaptive_fix(model, dict(FAILING, ice=1.09), ice_midpoint=0.5).x["ice"] == 1.0  # the paper's reading
+    assert adaptive_fix(model, dict(FAILING, ice=0.47), ice_midpoint=0.5).x["ice"] == 0.0
     with pytest.raises(ValueError, match="ice_midpoint"):
-        fixes.adaptive_fix(model, dict(FAILING, ice=0.53))
+        adaptive_fix(model, dict(FAILING, ice=0.53))
 
 
-@pytest.mark.parametrize("method", fixes.METHODS)
+@pytest.mark.parametrize("method", METHODS)
 def test_an_unreachable_target_is_reported_as_no_fix(method):
     model = BallModel(dict(CENTRE, ice=0.0), radius=0.2)  # attains only without ice: gains cannot help
-    fix = fixes.adaptive_fix(model, FAILING, method=method)
+    fix = adaptive_fix(model, FAILING, method=method)
     assert not fix.found
     assert fix.summary().startswith("no adaptive fix within the design space")
     assert all(DESIGN_SPACE[a][0] <= fix.x_fix[a] <= DESIGN_SPACE[a][1] for a in GAIN_AXES)
 
 
 def test_a_point_already_in_the_region_needs_no_fix():
-    fix = fixes.adaptive_fix(BallModel(CENTRE, radius=0.3), CENTRE)
+    fix = adaptive_fix(BallModel(CENTRE, radius=0.3), CENTRE)
     assert fix.found and fix.moved == () and fix.distance == 0.0
     assert "nothing to fix" in fix.summary()
 
@@ -127,20 +127,20 @@ def test_a_point_already_in_the_region_needs_no_fix():
 ])
 def test_bad_inputs_are_refused_by_name(x, kwargs, message):
     with pytest.raises(ValueError, match=message):
-        fixes.adaptive_fix(BallModel(CENTRE, radius=0.3), x, **kwargs)
+        adaptive_fix(BallModel(CENTRE, radius=0.3), x, **kwargs)
 
 
 def test_unknown_or_wrong_free_axes_are_refused():
     model = BallModel(CENTRE, radius=0.3)
     with pytest.raises(ValueError, match="free must name distinct axes"):
-        fixes.find_fix(model, FAILING, free=("friction",))
+        find_fix(model, FAILING, free=("friction",))
     with pytest.raises(ValueError, match="a counterfactual moves features only"):
-        fixes.counterfactual_fix(model, FAILING, free=("kp",))
+        counterfactual_fix(model, FAILING, free=("kp",))
 
 
 def test_verify_resimulates_the_fix_and_gives_a_wilson_interval():
-    fix = fixes.adaptive_fix(BallModel(CENTRE, radius=0.3), dict(FAILING, ice=0.0, angle_deg=5.0))
-    check = fixes.verify(fix, runner=FakeRunner(), n=12, seed=3, n_jobs=1)
+    fix = adaptive_fix(BallModel(CENTRE, radius=0.3), dict(FAILING, ice=0.0, angle_deg=5.0))
+    check = verify(fix, runner=FakeRunner(), n=12, seed=3, n_jobs=1)
     assert check.n == 12 and len(check.trials) == 12
     assert (check.trials["angle_deg"] == fix.x_fix["angle_deg"]).all()
     assert check.successes == int(check.trials["success"].sum())
@@ -158,11 +158,11 @@ def test_three_of_three_tells_little():
 
 
 def test_the_papers_adaptive_case_on_the_books_model_agrees_across_methods():
-    from attainment_lite.reference_model import reference_model
+    from attainment_lite.regions.reference_model import reference_model
 
     model = reference_model()
     x = dict(ice=1, angle_deg=13.53, kp=0.05, ki=1e-6, kd=0.0)
-    found = {m: fixes.adaptive_fix(model, x, method=m) for m in fixes.METHODS}
+    found = {m: adaptive_fix(model, x, method=m) for m in METHODS}
     assert all(f.found and f.p_before < 0.8 <= f.p_after for f in found.values())
     oracle = found["oracle"].distance
     assert found["optimise"].distance <= 1.02 * oracle
@@ -206,7 +206,7 @@ def test_cli_fix_refuses_bad_input_in_one_line(capsys, argv, message):
 def test_methods_are_compared_against_the_oracle_on_failing_points_of_both_surfaces():
     import pandas as pd
 
-    from attainment_lite import fix_evaluation
+    from attainment_lite.fixes import evaluation
 
     rng = np.random.default_rng(0)
     trials = pd.DataFrame({"ice": rng.integers(0, 2, 60).astype(float), "angle_deg": rng.uniform(0, 30, 60),
@@ -215,13 +215,13 @@ def test_methods_are_compared_against_the_oracle_on_failing_points_of_both_surfa
     # on ice nothing attains (ice is 1 design range from the ball); without ice the right gains always do,
     # since no angle lies farther than 2/3 of a range from the centre's 10 degrees
     model = BallModel(dict(CENTRE, ice=0.0), radius=0.7)
-    points = fix_evaluation.failing_points(model, trials, 6, seed=1)
+    points = evaluation.failing_points(model, trials, 6, seed=1)
     assert (points["p_hat"] < 0.8).all() and sorted(points["surface"].value_counts().tolist()) == [3, 3]
-    comparison = fix_evaluation.compare_methods(model, points, kinds=("adaptive",))
-    table = fix_evaluation.method_table(comparison).set_index("method")
+    comparison = evaluation.compare_methods(model, points, kinds=("adaptive",))
+    table = evaluation.method_table(comparison).set_index("method")
     assert (table["n_with_fix"] == 3).all()  # the three dry points
     assert (table["validity"] == 1.0).all() and (table["frozen_moved"] == 0).all()
     assert table.loc["optimise", "distance_ratio"] <= 1.02 and table.loc["oracle", "distance_ratio"] == 1.0
     assert (table["beyond_oracle"] == 0).all()
     with pytest.raises(ValueError, match="only"):
-        fix_evaluation.failing_points(model, trials.iloc[:3], 50)
+        evaluation.failing_points(model, trials.iloc[:3], 50)

@@ -8,10 +8,10 @@ import pandas as pd
 import pytest
 from scipy import special
 
-from attainment_lite.designs import sobol_design
+from attainment_lite.runs.designs import sobol_design
 from attainment_lite.discrepancy.extension import extension_design
 from attainment_lite.discrepancy.held_out import region_agreement, score_models, split_measured
-from attainment_lite.regions import LAPLACE_MAX_N, LatentMean, PerformanceModel
+from attainment_lite.regions.performance_model import LAPLACE_MAX_N, LatentMean, PerformanceModel
 from attainment_lite.space import AXES
 
 

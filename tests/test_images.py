@@ -4,9 +4,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite import images as images_module
-from attainment_lite.images import (FACTOR_COLUMNS, draw_factors, load_or_make_images, make_images,
-                                    render_factors, white_pixel_count)
+from attainment_lite.features import images as images_module
+from attainment_lite.features.images import (FACTOR_COLUMNS, draw_factors, load_or_make_images, make_images,
+    render_factors, white_pixel_count)
 
 
 def test_images_are_deterministic_for_a_seed_and_differ_between_seeds():

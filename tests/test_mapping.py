@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from attainment_lite.mapping import LinearFeatureMap
+from attainment_lite.mapping.maps import LinearFeatureMap
 
 
 def test_two_calibration_images_give_the_papers_lines():

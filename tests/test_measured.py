@@ -1,4 +1,4 @@
-"""Tests of attainment_lite.measured: a measured file is taken as it is or refused by name."""
+"""Tests of attainment_lite.runs.measured: a measured file is taken as it is or refused by name."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.measured import MEASURED_COLUMNS, load_measured, validate_measured
+from attainment_lite.runs.measured import MEASURED_COLUMNS, load_measured, validate_measured
 
 
 def _measured(n=30, seed=0) -> pd.DataFrame:
@@ -37,9 +37,9 @@ def test_a_valid_file_loads_with_its_extra_columns_and_generated_ids(tmp_path, n
 def test_repeated_rows_are_legal_and_the_robots_ids_are_kept(tmp_path):
     df = pd.concat([_measured(15), _measured(15)], ignore_index=True)
     df.insert(0, "trial_id", [f"run-{i:03d}" for i in range(len(df))])
-    df["reason"] = np.where(df["success"], "none", "slid_back")
+    df["failure_reason"] = np.where(df["success"], "none", "slid_back")
     table = load_measured(_write(df, tmp_path))
-    assert table["trial_id"].iloc[3] == "run-003" and "failure_reason" in table and "reason" not in table
+    assert table["trial_id"].iloc[3] == "run-003" and table["failure_reason"].iloc[0] in ("none", "slid_back")
 
 
 def _bad(column, row, value):
@@ -70,14 +70,14 @@ def test_bad_measured_tables_are_refused_naming_column_row_and_expectation(tmp_p
     assert str(info.value).startswith("measured.csv")
 
 
-def test_both_reason_columns_are_refused():
-    df = _measured().assign(reason="none", failure_reason="none")
-    with pytest.raises(ValueError, match="both 'reason' and 'failure_reason'"):
+def test_a_reason_column_under_another_name_is_refused_naming_the_one_name():
+    df = _measured().assign(reason="none")
+    with pytest.raises(ValueError, match="column 'reason'; the failure reason's column is named 'failure_reason'"):
         validate_measured(df)
 
 
 def test_a_reason_that_contradicts_the_outcome_is_refused():
-    df = _measured().assign(reason="none")
+    df = _measured().assign(failure_reason="none")
     with pytest.raises(ValueError, match="failure_reason must be 'none' exactly when success is True"):
         validate_measured(df)
 
@@ -100,12 +100,26 @@ def test_the_stand_in_robot_writes_a_measured_file_that_names_no_effect(tmp_path
     text = out.read_text()
     assert "payload" not in text and "latency" not in text
     table = load_measured(out, min_trials=1)
-    assert len(table) == 6 and {"failure_reason", "time_s"} <= set(table.columns)  # "reason" read back
+    assert len(table) == 6 and {"failure_reason", "time_s"} <= set(table.columns)
     assert "6 measured trials" in capsys.readouterr().out
 
 
+def test_save_measured_checks_the_table_before_it_replaces_a_file(tmp_path):
+    from attainment_lite.runs.measured import save_measured
+
+    out = tmp_path / "m.csv"
+    out.write_text("kept\n")
+    bad = _measured().assign(angle_deg=99.0)
+    with pytest.raises(ValueError, match="angle_deg"):
+        save_measured(bad, out)
+    assert out.read_text() == "kept\n"
+    good = _measured()
+    save_measured(good, tmp_path / "m.parquet")
+    assert len(load_measured(tmp_path / "m.parquet")) == len(good)
+
+
 def test_effects_are_parsed_from_name_value_pairs():
-    from attainment_lite.measured import parse_effects
+    from attainment_lite.runs.measured import parse_effects
 
     assert parse_effects("payload=25, control_latency=0.05") == {"payload": 25.0, "control_latency": 0.05}
     assert parse_effects("nominal") == {} == parse_effects("")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy import special
 
-from attainment_lite.designs import sobol_design
+from attainment_lite.runs.designs import sobol_design
 from attainment_lite.discrepancy import explain
 from attainment_lite.discrepancy.pairs import explain_pair, fit_pairs, pair_p
 from attainment_lite.space import AXES
@@ -92,14 +92,14 @@ def test_the_json_and_the_text_carry_the_pair(emulators):
 
 def _fake_trial(ice, angle_deg, kp, ki, kd, seed, *, record=False):
     """A stand-in for the twin with two effects: the gain's plumbing, not its physics."""
-    from attainment_lite.trial import TrialResult
+    from attainment_lite.sim.trial import TrialResult
 
     ok = bool(angle_deg < 15 + 5 * kp)
     return TrialResult(ok, "none" if ok else "stalled", 1.0, 1.0, 1.0 if ok else 0.5, 0.0)
 
 
 def test_the_gain_of_a_pair_re_simulates_with_both_values_fitted_on_the_training_part():
-    from attainment_lite.datasets import load_dataset
+    from attainment_lite.runs.datasets import load_dataset
     from attainment_lite.discrepancy import gain, load_emulators
     from attainment_lite.discrepancy.pairs import fit_pairs as fit
     from attainment_lite.discrepancy.held_out import split_measured

@@ -1,6 +1,6 @@
 """The paper's phenomena and the effects' signatures, tested on the committed data.
 
-The checks (tests and levels) are stated in attainment_lite.phenomena; the
+The checks (tests and levels) are stated in attainment_lite.sim.phenomena; the
 simulation chapter shows the same checks.
 """
 
@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite import phenomena
-from attainment_lite.datasets import load_dataset
-from attainment_lite.effects import EFFECTS
+from attainment_lite.sim import phenomena
+from attainment_lite.runs.datasets import load_dataset
+from attainment_lite.sim.effects import EFFECTS
 
 @pytest.fixture(scope="module")
 def checks():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from attainment_lite.physical_camera import PhysicalCamera, apply_sensor, camera_pose
-from attainment_lite.world import onboard_camera_pose
+from attainment_lite.mapping.camera import PhysicalCamera, apply_sensor, camera_pose
+from attainment_lite.sim.world import onboard_camera_pose
 
 
 def _images(n=3, size=16, seed=0):

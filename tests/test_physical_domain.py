@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from attainment_lite.effects import Twin
-from attainment_lite.physical_camera import PhysicalCamera
-from attainment_lite.physical_domain import PhysicalScene, render_physical
-from attainment_lite.world import render
+from attainment_lite.sim.effects import Twin
+from attainment_lite.mapping.camera import PhysicalCamera
+from attainment_lite.mapping.domain import PhysicalScene, render_physical
+from attainment_lite.sim.world import render
 
 
 def test_the_neutral_scene_and_camera_give_back_the_simulated_image_exactly():
@@ -66,8 +66,8 @@ def test_bad_render_inputs_are_refused():
 
 
 def test_a_table_of_factors_gives_one_seeded_image_per_row_independent_of_its_length():
-    from attainment_lite.images import draw_factors
-    from attainment_lite.physical_domain import physical_images
+    from attainment_lite.features.images import draw_factors
+    from attainment_lite.mapping.domain import physical_images
 
     factors = draw_factors(3, seed=5)
     images = physical_images(factors, seed=7, size=16)

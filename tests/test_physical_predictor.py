@@ -1,7 +1,7 @@
 """The physical predictor: image → latents → features → p̂, with the angle's uncertainty propagated;
 ``read_image``'s refusals; and the ``predict`` command.
 
-The encoder is replaced by a fake (``attainment_lite.vae.encode`` patched) that reads an image's first
+The encoder is replaced by a fake (``attainment_lite.features.vae.encode`` patched) that reads an image's first
 pixel as the row of a chosen latent table, and the performance model by a logistic curve in the angle
 and kp, so each test knows its answer. One CLI test runs the real chain on a rendered image.
 """
@@ -14,10 +14,11 @@ import pytest
 from PIL import Image
 from scipy.special import expit
 
-import attainment_lite.vae
-from attainment_lite import cli, physical_predictor
-from attainment_lite.feature_maps import PhysicalFeatureMap
-from attainment_lite.physical_predictor import PhysicalPredictor, read_image
+import attainment_lite.features.vae
+from attainment_lite import cli
+from attainment_lite.mapping import predictor as predictor_module  # "predictor" is the fixture below
+from attainment_lite.mapping.maps import PhysicalFeatureMap
+from attainment_lite.mapping.predictor import PhysicalPredictor, read_image
 
 GAINS = {"kp": 0.5, "ki": 1e-5, "kd": 0.0}
 JSON_KEYS = {"ice", "ice_probability", "ice_value", "angle_deg", "angle_interval_deg", "p_hat", "p_interval",
@@ -70,7 +71,7 @@ def encoder(monkeypatch):
             return self.table[images[:, 0, 0, 0].astype(int)]
 
     enc = Encoder()
-    monkeypatch.setattr(attainment_lite.vae, "encode", enc)
+    monkeypatch.setattr(attainment_lite.features.vae, "encode", enc)
     return enc
 
 
@@ -279,7 +280,7 @@ def _argv(image, *extra, kp="0.5", ki="1e-5", kd="0"):
 
 def test_cli_predict_on_a_rendered_physical_image(tmp_path, capsys):
     """The real chain: committed VAE, a ridge map calibrated on 32 physical images (cached), the reference GP."""
-    from attainment_lite.physical_domain import render_physical
+    from attainment_lite.mapping.domain import render_physical
 
     Image.fromarray(render_physical(13.5, 1, seed=3)).save(tmp_path / "ramp.png")
     out = tmp_path / "out.json"
@@ -308,7 +309,7 @@ def test_cli_predict_passes_its_options_and_prints_the_resize_note(tmp_path, cap
         asked.update(kwargs)
         return predictor(angle_sd=1.0, ice=kwargs["ice"], n_samples=kwargs["n_samples"])
 
-    monkeypatch.setattr(physical_predictor, "default_predictor", fake_default_predictor)
+    monkeypatch.setattr(predictor_module, "default_predictor", fake_default_predictor)
     _save(tmp_path / "big.png", "RGB", (128, 128), value=1)  # first pixel 1: the table's second row
     out = tmp_path / "sub" / "r.json"
     argv = _argv(tmp_path / "big.png", "--ice", "probability", "--method", "line", "--samples", "1",
@@ -336,7 +337,7 @@ def no_model(monkeypatch):
     def refuse(**kwargs):
         raise AssertionError("default_predictor must not be called on a user error")
 
-    monkeypatch.setattr(physical_predictor, "default_predictor", refuse)
+    monkeypatch.setattr(predictor_module, "default_predictor", refuse)
 
 
 @pytest.mark.parametrize("make, message", [

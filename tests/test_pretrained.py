@@ -5,9 +5,10 @@ import shutil
 
 import pytest
 
-from attainment_lite import vae
-from attainment_lite.features import LatentReadout
-from attainment_lite.pretrained import MODEL_PATH, RECIPE, heldout_images, load_pretrained, train_pretrained
+from attainment_lite.features import vae
+from attainment_lite.features.readout import LatentReadout
+from attainment_lite.features.pretrained import (MODEL_PATH, RECIPE, heldout_images, load_pretrained,
+    train_pretrained)
 
 
 @pytest.fixture(scope="module")

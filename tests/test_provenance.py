@@ -1,4 +1,4 @@
-"""Tests of attainment_lite.provenance: sidecars record how a file was made and catch changes."""
+"""Tests of attainment_lite.runs.provenance: sidecars record how a file was made and catch changes."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.designs import sobol_design
-from attainment_lite.provenance import verify_provenance, write_provenance
-from attainment_lite.sweep import run_sweep
+from attainment_lite.runs.designs import sobol_design
+from attainment_lite.runs.provenance import verify_provenance, write_provenance
+from attainment_lite.runs.sweep import run_sweep
 from conftest import FakeRunner
 
 
@@ -16,7 +16,7 @@ def test_provenance_records_and_verifies_the_file(tmp_path):
     path = tmp_path / "trials.parquet"
     run_sweep(sobol_design(4, seed=0), runner=FakeRunner(), n_jobs=1,
               progress=False).to_parquet(path)
-    side = write_provenance(path, generator="attainment_lite.sweep.run_sweep",
+    side = write_provenance(path, generator="attainment_lite.runs.sweep.run_sweep",
                             arguments={"n": np.int64(4), "design": "sobol"}, seed=0)
     assert side.name == "trials.parquet.provenance.json"
     record = verify_provenance(path)

@@ -12,10 +12,11 @@ import json
 import numpy as np
 import pytest
 
-from attainment_lite.datasets import load_dataset
+from attainment_lite.runs.datasets import load_dataset
 from attainment_lite.discrepancy import explain
 from attainment_lite.discrepancy.emulator import NOMINAL
-from attainment_lite.discrepancy.reasons import REASONS, load_reason_model, reason_check, reason_log_likelihood
+from attainment_lite.discrepancy.reasons import (REASONS, load_reason_model, reason_check,
+    reason_log_likelihood)
 from attainment_lite.discrepancy.report import report_json, report_text
 from attainment_lite.space import AXES
 
@@ -99,12 +100,12 @@ def test_successes_contribute_nothing(model, runs):
     (True, "stalled", "success is True"),
 ])
 def test_bad_reason_labels_raise_naming_the_column_and_the_row(model, runs, success, label, match):
-    table = _run(runs, NOMINAL).head(30).rename(columns={"failure_reason": "reason"})
-    table["reason"] = table["reason"].astype(object)
+    table = _run(runs, NOMINAL).head(30)
+    table["failure_reason"] = table["failure_reason"].astype(object)
     table["trial_id"] = [f"m{i:04d}" for i in range(len(table))]
-    table.loc[7, ["success", "reason"]] = [success, label]
+    table.loc[7, ["success", "failure_reason"]] = [success, label]
     table["success"] = table["success"].astype(bool)
-    with pytest.raises(ValueError, match=rf"column 'reason', row 'm0007': {match}"):
+    with pytest.raises(ValueError, match=rf"column 'failure_reason', row 'm0007': {match}"):
         reason_log_likelihood(table, model)
 
 
@@ -122,14 +123,15 @@ class _FlatEmulators:
         return np.full((len(phis), len(X)), 0.5)
 
 
-def test_explain_gives_no_reason_check_without_a_reason_column_and_one_with_it():
-    from attainment_lite.designs import sobol_design
+def test_explain_gives_no_reason_check_without_a_reason_column_and_one_with_it(model):
+    from attainment_lite.runs.designs import sobol_design
 
     X = sobol_design(64, seed=SEED)[list(AXES)]
     measured = X.assign(success=np.arange(64) % 2 == 0)
-    assert explain(measured, _FlatEmulators(), n_boot=100)["reason_check"] is None
-    with_reasons = measured.assign(reason=np.where(measured["success"], "none", "slid_back"))
-    report = explain(with_reasons, _FlatEmulators(), n_boot=100)
+    assert explain(measured, _FlatEmulators(), n_boot=100, reasons=model)["reason_check"] is None
+    with_reasons = measured.assign(failure_reason=np.where(measured["success"], "none", "slid_back"))
+    assert explain(with_reasons, _FlatEmulators(), n_boot=100)["reason_check"] is None  # no model, no check
+    report = explain(with_reasons, _FlatEmulators(), n_boot=100, reasons=model)
     rc = report["reason_check"]
     assert rc["n_failures"] == 32 and rc["counts"]["slid_back"] == 32
     assert rc["best_effect"] == report["candidates"][0]["effect"]

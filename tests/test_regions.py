@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy import sparse, special
 
-from attainment_lite import metrics, regions
-from attainment_lite.datasets import load_dataset
-from attainment_lite.regions import PerformanceModel
+from attainment_lite import metrics
+from attainment_lite.regions import performance_model
+from attainment_lite.runs.datasets import load_dataset
+from attainment_lite.regions.performance_model import PerformanceModel
 from attainment_lite.space import AXES
 
 # Fixed-seed nats margin: the 400-trial model must beat the base rate by this much on
@@ -248,20 +249,20 @@ def between1200(sweep2000):
     """A default fit of 1200 trials (LAPLACE_MAX_N < 1200 <= EXACT_MAX_N), and the Laplace fit of its warm-start subset."""
     d = sweep2000.iloc[:1200]
     X, y = d[list(AXES)], d["success"]
-    sub = np.sort(np.random.default_rng(0).choice(len(d), size=regions.LAPLACE_MAX_N, replace=False))
+    sub = np.sort(np.random.default_rng(0).choice(len(d), size=performance_model.LAPLACE_MAX_N, replace=False))
     return PerformanceModel(seed=0).fit(X, y), PerformanceModel(seed=0).fit(X.iloc[sub], y.iloc[sub]), X, y
 
 
 def test_between_laplace_and_sparse_sizes_the_full_batch_variational_path_is_taken(between1200, sweep400):
     model, _, X, _ = between1200
-    assert regions.LAPLACE_MAX_N < len(X) <= regions.EXACT_MAX_N
+    assert performance_model.LAPLACE_MAX_N < len(X) <= performance_model.EXACT_MAX_N
     assert model.method_ == "variational"
     assert model.inducing_points_.shape == (256, 5)
     # It stops on the ELBO's plateau, well before its cap: the loss fell by less than
     # the tolerance over the last window.
-    assert len(model.loss_curve_) == model.n_iter_ < regions._VARIATIONAL_MAX_ITER
-    last = model.loss_curve_[-1 - regions._ELBO_WINDOW:]
-    assert last[0] - last[-1] < regions._ELBO_TOL * abs(last[-1])
+    assert len(model.loss_curve_) == model.n_iter_ < performance_model._VARIATIONAL_MAX_ITER
+    last = model.loss_curve_[-1 - performance_model._ELBO_WINDOW:]
+    assert last[0] - last[-1] < performance_model._ELBO_TOL * abs(last[-1])
     assert model.score(sweep400[list(AXES)], sweep400["success"]) >= 0.9
 
 
@@ -288,7 +289,7 @@ def test_the_full_batch_variational_path_starts_from_the_laplace_fit_of_a_seeded
 def test_the_full_batch_variational_path_is_deterministic_and_pickles(sweep2000, monkeypatch):
     import pickle
 
-    monkeypatch.setattr(regions, "LAPLACE_MAX_N", 100)  # the path at a test's size
+    monkeypatch.setattr(performance_model, "LAPLACE_MAX_N", 100)  # the path at a test's size
     d = sweep2000.iloc[:300]
     X, y = d[list(AXES)], d["success"]
     m1 = PerformanceModel(seed=3, n_iter=30).fit(X, y)
@@ -315,9 +316,9 @@ def test_laplace_gradient_matches_finite_differences():
     theta = np.log([3.0, 0.7, 0.3, 0.4, 2.0, 3.0])
 
     def value(t):
-        return regions._Laplace(Z, ys, 0.1).objective(t)[0]
+        return performance_model._Laplace(Z, ys, 0.1).objective(t)[0]
 
-    _, grad = regions._Laplace(Z, ys, 0.1).objective(theta)
+    _, grad = performance_model._Laplace(Z, ys, 0.1).objective(theta)
     h = 1e-6
     fd = [(value(theta + e) - value(theta - e)) / (2 * h) for e in np.eye(6) * h]
     np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-6)
@@ -327,10 +328,10 @@ def _dense_laplace_log_q(Z, ys, mean, theta):
     """Reference: R&W Alg. 3.1 with every trial in every matrix (no active set)."""
     from scipy import linalg
 
-    K = regions._rbf(Z, Z, np.exp(theta[1:]), np.exp(theta[0]))
+    K = performance_model._rbf(Z, Z, np.exp(theta[1:]), np.exp(theta[0]))
     f = np.full(len(ys), mean)
     for _ in range(200):
-        logp, d1, w, _ = regions._probit_derivatives(f, ys)
+        logp, d1, w, _ = performance_model._probit_derivatives(f, ys)
         sw = np.sqrt(w)
         L = linalg.cholesky(np.eye(len(f)) + sw[:, None] * K * sw[None, :], lower=True)
         b = w * (f - mean) + d1
@@ -339,7 +340,7 @@ def _dense_laplace_log_q(Z, ys, mean, theta):
         if np.max(np.abs(f_new - f)) < 1e-12:
             break
         f = f_new
-    logp, _, w, _ = regions._probit_derivatives(f, ys)
+    logp, _, w, _ = performance_model._probit_derivatives(f, ys)
     sw = np.sqrt(w)
     L = linalg.cholesky(np.eye(len(f)) + sw[:, None] * K * sw[None, :], lower=True)
     return -0.5 * a @ (f - mean) + logp.sum() - np.log(np.diag(L)).sum()
@@ -353,13 +354,13 @@ def test_laplace_on_the_active_trials_equals_the_dense_computation():
     Z = rng.random((120, 5))
     ys = np.where(Z[:, 0] + 0.2 * Z[:, 1] > 0.6, 1.0, -1.0)
     theta = np.log([300.0, 0.3, 0.5, 5.0, 5.0, 5.0])
-    lap = regions._Laplace(Z, ys, 0.2)
+    lap = performance_model._Laplace(Z, ys, 0.2)
     value, grad = lap.objective(theta)
     assert lap._last["active"].size < 0.8 * len(ys)  # the restriction is exercised
     assert -value == pytest.approx(_dense_laplace_log_q(Z, ys, 0.2, theta), rel=1e-9)
     h = 1e-6
-    fd = [(regions._Laplace(Z, ys, 0.2).objective(theta + e)[0]
-           - regions._Laplace(Z, ys, 0.2).objective(theta - e)[0]) / (2 * h) for e in np.eye(6) * h]
+    fd = [(performance_model._Laplace(Z, ys, 0.2).objective(theta + e)[0]
+           - performance_model._Laplace(Z, ys, 0.2).objective(theta - e)[0]) / (2 * h) for e in np.eye(6) * h]
     np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-5)
 
 

@@ -1,21 +1,21 @@
-"""Tests of attainment_lite.runners: a runner's identity says what it computes, exactly."""
+"""Tests of attainment_lite.runs.runner: a runner's identity says what it computes, exactly."""
 
 from __future__ import annotations
 
 import functools
 import math
 
-from attainment_lite.effects import Twin
-from attainment_lite.runners import default_runner, runner_identity
-from attainment_lite.trial import TrialConfig, run_trial
-from attainment_lite.world import WorldConfig
+from attainment_lite.sim.effects import Twin
+from attainment_lite.runs.runner import default_runner, runner_identity
+from attainment_lite.sim.trial import TrialConfig, run_trial
+from attainment_lite.sim.world import WorldConfig
 
 from conftest import FakeRunner, dict_runner
 
 
 def test_a_module_level_function_is_named_by_its_dotted_path():
     assert runner_identity(dict_runner) == "conftest.dict_runner"
-    assert runner_identity(default_runner()) == "partial(attainment_lite.trial.run_trial)"
+    assert runner_identity(default_runner()) == "partial(attainment_lite.sim.trial.run_trial)"
 
 
 def test_twins_with_other_effects_have_other_identities():

@@ -1,4 +1,4 @@
-"""Tests of attainment_lite.sweep: parallel sweeps and the resumable store.
+"""Tests of attainment_lite.runs.sweep: parallel sweeps and the resumable store.
 
 Sweeps here run a fake runner (``conftest.FakeRunner``) (a logistic success curve in the ramp
 angle, steeper failure on ice), never the PyBullet trial, through the same code
@@ -20,9 +20,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.data import FAILURE_REASONS, TRIALS_SCHEMA, validate_trials
-from attainment_lite.designs import lhs_design, sobol_design
-from attainment_lite.sweep import SweepStore, TrialError, run_sweep
+from attainment_lite.trials_table import FAILURE_REASONS, TRIALS_SCHEMA, validate_trials
+from attainment_lite.runs.designs import lhs_design, sobol_design
+from attainment_lite.runs.sweep import SweepStore, TrialError, run_sweep
 from conftest import FakeRunner, count_lines, dict_runner
 
 TESTS_DIR = Path(__file__).resolve().parent
@@ -119,8 +119,8 @@ _KILLED_SWEEP = textwrap.dedent("""
     import sys
     sys.path.insert(0, {tests!r})
     from conftest import FakeRunner
-    from attainment_lite.designs import sobol_design
-    from attainment_lite.sweep import run_sweep
+    from attainment_lite.runs.designs import sobol_design
+    from attainment_lite.runs.sweep import run_sweep
     design = sobol_design(40, seed=11)
     run_sweep(design, {store!r}, runner=FakeRunner({log!r}, sleep_s=0.05), n_jobs=2,
               chunk_size=2, progress=False)
@@ -239,7 +239,7 @@ def test_empty_store_reads_as_an_empty_typed_table(tmp_path):
 
 
 def test_store_refuses_to_resume_under_a_twin_with_other_effects(tmp_path):
-    from attainment_lite.effects import Twin
+    from attainment_lite.sim.effects import Twin
 
     design = sobol_design(1, seed=3)
     store = tmp_path / "store"

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from attainment_lite import data
-from attainment_lite.controller import PIDGains
-from attainment_lite.trial import (FAILURE_REASONS, TrialConfig, TrialResult, make_controller, run_trial,
-                                   trial_step_rates)
-from attainment_lite.world import WorldConfig
+from attainment_lite import trials_table
+from attainment_lite.sim.controller import PIDGains
+from attainment_lite.sim.trial import (FAILURE_REASONS, TrialConfig, TrialResult, make_controller, run_trial,
+    trial_step_rates)
+from attainment_lite.sim.world import WorldConfig
 
 
 def test_same_seed_gives_identical_result_and_trajectory():
@@ -159,7 +159,7 @@ def test_max_angle_deg_admits_steeper_physical_ramps_up_to_40():
 
 
 def test_failure_reasons_come_from_the_trials_schema():
-    assert FAILURE_REASONS is data.FAILURE_REASONS
+    assert FAILURE_REASONS is trials_table.FAILURE_REASONS
 
 
 def test_step_rates_are_positive_and_loop_not_slower_than_half_raw():

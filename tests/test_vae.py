@@ -15,11 +15,10 @@ import numpy as np
 import pytest
 import torch
 
-from attainment_lite.images import make_images
-from attainment_lite.provenance import provenance_path, write_provenance
-from attainment_lite.vae import (BetaVAE, by_hand, choose_latents, collapsed_latents, decode,
-                                 encode, load_checkpoint, mutual_information_matrix,
-                                 save_checkpoint, train_vae, traverse)
+from attainment_lite.features.images import make_images
+from attainment_lite.runs.provenance import provenance_path, write_provenance
+from attainment_lite.features.vae import (BetaVAE, by_hand, choose_latents, collapsed_latents, decode,
+    encode, load_checkpoint, mutual_information_matrix, save_checkpoint, train_vae, traverse)
 
 from conftest import synthetic_latents
 

@@ -6,7 +6,7 @@ matplotlib.use("Agg")
 
 import pytest
 
-from attainment_lite.widgets import RegionSlicer
+from attainment_lite.regions.widgets import RegionSlicer
 
 from conftest import LogisticModel
 
@@ -93,7 +93,7 @@ def test_choosing_the_same_axis_twice_says_why_nothing_redraws():
 def test_small_gains_read_out_as_numbers_and_the_png_is_drawn_denser_than_shown():
     import struct
 
-    from attainment_lite import widgets
+    from attainment_lite.regions import widgets
 
     slicer = RegionSlicer(LogisticModel(), resolution=10)
     assert slicer._sliders["ki"].readout_format == ".2e" and slicer._sliders["kp"].readout_format == ".2f"

@@ -6,8 +6,8 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from attainment_lite.world import (MAX_BUILD_ANGLE_DEG, WHEEL_NAMES, WorldConfig, build_world, check_angle_deg,
-                                   onboard_camera_pose, render)
+from attainment_lite.sim.world import (MAX_BUILD_ANGLE_DEG, WHEEL_NAMES, WorldConfig, build_world,
+    check_angle_deg, onboard_camera_pose, render)
 
 
 @pytest.fixture
@@ -171,9 +171,9 @@ def test_importing_pybullet_through_the_package_prints_no_build_banner():
     import subprocess
     import sys
 
-    from attainment_lite.world import PYBULLET_BANNER, without_banner
+    from attainment_lite.sim.world import PYBULLET_BANNER, without_banner
 
-    code = "from attainment_lite.trial import run_trial; run_trial(0, 5.0, 0.5, 1e-5, 0.0, 0)"
+    code = "from attainment_lite.sim.trial import run_trial; run_trial(0, 5.0, 0.5, 1e-5, 0.0, 0)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert PYBULLET_BANNER not in out.stderr + out.stdout
     text = f"{PYBULLET_BANNER}: Jan 29 2025\nwarning: something real\n"

@@ -16,11 +16,11 @@ import argparse
 import shutil
 import sys
 import time
-from pathlib import Path
 
+from ..paths import REPO_ROOT
 from .chapters import BookError, build_book, execute_chapter, stage_executed_book, toc_chapters
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = REPO_ROOT
 EXECUTED = ROOT / "_build" / "executed"
 STAGE = ROOT / "_build" / "stage"
 HTML = ROOT / "_build" / "html"

@@ -11,10 +11,10 @@ test runs exactly what the book runs.
 
 from __future__ import annotations
 
+from pathlib import Path
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import yaml
 
@@ -78,6 +78,7 @@ def read_chapter(path: Path | str):
     papermill needs ``kernelspec`` in the notebook metadata; the chapters carry it
     in their front matter, and it is added here when missing.
     """
+    # deferred: jupytext costs about 2 s at import
     import jupytext
 
     nb = jupytext.read(str(path))
@@ -136,7 +137,9 @@ def execute_chapter(
     Returns the executed notebook; raises :class:`BookError` naming the chapter and
     the failing cell when any cell errors.
     """
+    # deferred: the notebook tools cost seconds at import
     import nbformat
+    # deferred: papermill costs about 2.5 s at import
     import papermill
 
     chapter = Path(chapter)

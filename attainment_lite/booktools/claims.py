@@ -14,10 +14,10 @@ Expectations are written as ``">= 0.8"``, ``"< 2"``, ``"== 3"`` or ``"in [0.1, 0
 from __future__ import annotations
 
 import ast
+from dataclasses import dataclass
 import math
 import numbers
 import re
-from dataclasses import dataclass
 
 from ..expectations import parse_expectation
 
@@ -54,6 +54,7 @@ def claim(name: str, value, expect: str, *, display: bool = False):
 
     Returns the value, so a cell can write ``rate = claim("rate", ..., ">= 0.8")``.
     """
+    # deferred: myst_nb costs seconds at import, and only a chapter needs it
     from myst_nb import glue
 
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name) or name.endswith(EXPECT_SUFFIX):

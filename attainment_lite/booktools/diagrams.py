@@ -67,8 +67,10 @@ def draw_book_map(present_chapters, ax=None):
     Returns the matplotlib Axes. Every label sits beside its arrow on a white ground,
     inside the figure and clear of the boxes (``tests/test_booktools.py`` checks it).
     """
-    import matplotlib.pyplot as plt
+    # deferred: pyplot costs about 0.7 s at import
+    # deferred: pyplot costs about 0.7 s at import
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+    import matplotlib.pyplot as plt
 
     present = set(present_chapters)
     if ax is None:

@@ -171,6 +171,7 @@ def read_executed(executed_dir, chapters, *, sources_dir=None) -> dict:
     is refused naming the chapter and what to run: the scorecard never shows stale
     numbers.
     """
+    # deferred: the notebook tools cost seconds at import
     import nbformat
 
     executed_dir = Path(executed_dir)

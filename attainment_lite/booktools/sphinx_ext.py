@@ -14,8 +14,8 @@ copies the executed notebook next to the page sources and tells the theme.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
+import shutil
 
 __all__ = ["setup"]
 

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 
+import pandas as pd
+
 __all__ = ["readable_number", "use_readable_tables", "MISSING"]
 
 #: What a missing or undefined value reads as.
@@ -35,8 +37,6 @@ def readable_number(value) -> str:
 
 def use_readable_tables(max_rows: int = 30) -> None:
     """Make :func:`readable_number` pandas' float format, and wrap wide tables rather than cut them."""
-    import pandas as pd
-
     pd.set_option("display.float_format", readable_number)
     pd.set_option("display.max_columns", None)   # never hide a column behind "…"
     pd.set_option("display.width", 120)

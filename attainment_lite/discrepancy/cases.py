@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..runs.measured import measure_twin, validate_measured
+
 __all__ = ["DETECTABLE_BANDS", "HiddenCase", "draw_case", "simulate_case"]
 
 #: Per effect, the bands of φ a hidden case is drawn from (two bands for a signed effect).
@@ -52,7 +54,5 @@ def draw_case(rng: np.random.Generator, *, n: int = 150, nominal: bool = False) 
 
 def simulate_case(case: HiddenCase, *, n_jobs: int = 2) -> pd.DataFrame:
     """The case's measured trials: its twin on a Sobol design of ``n`` points seeded by the case."""
-    from ..measured import measure_twin, validate_measured
-
     table = measure_twin(case.effects(), case.n, case.seed, n_jobs=n_jobs, progress=False)
     return validate_measured(table, min_trials=1)

@@ -75,7 +75,7 @@ def detect(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int =
     Parameters
     ----------
     measured : pandas.DataFrame
-        A checked measured table (:func:`attainment_lite.measured.validate_measured`).
+        A checked measured table (:func:`attainment_lite.runs.measured.validate_measured`).
     emulators : EffectEmulators
         Fitted emulators (:func:`attainment_lite.discrepancy.emulator.load_emulators`).
     n_boot : int

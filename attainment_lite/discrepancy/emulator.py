@@ -2,8 +2,8 @@
 
 The committed ``emulators`` data set runs one 512-point Sobol design over X by the
 nominal simulator and by a twin with each effect at each value of its grid over the
-prior (:data:`attainment_lite.datasets.EMULATOR_GRID`), all with the same seeds. A
-performance model (:class:`attainment_lite.regions.PerformanceModel`) is fitted to
+prior (:data:`attainment_lite.runs.datasets.EMULATOR_GRID`), all with the same seeds. A
+performance model (:class:`attainment_lite.regions.performance_model.PerformanceModel`) is fitted to
 each run; between grid values the probit of p̂ is interpolated linearly in φ. The
 common seeds make neighbouring runs differ by the effect, not by the draw of the
 design, so the interpolation follows the effect.
@@ -14,12 +14,16 @@ Nothing here depends on measured data: the emulators are fitted once per process
 
 from __future__ import annotations
 
+from joblib import Parallel, delayed
 import numpy as np
 import pandas as pd
 from scipy import special
 
-from ..effects import EFFECTS, nominal_value
+from ..regions.performance_model import PerformanceModel
+from ..runs.datasets import fit_once
+from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES
+from ..validation import check_positive_int
 
 __all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "profile_matrices"]
 
@@ -31,8 +35,6 @@ _FINE_POINTS = 81  # φ values a profile is evaluated at, beside the emulated on
 
 def _fit_run(X: pd.DataFrame, y: pd.Series, seed: int):
     """One run's performance model (a joblib task)."""
-    from ..regions import PerformanceModel
-
     return PerformanceModel(seed=seed).fit(X, y)
 
 
@@ -66,10 +68,6 @@ class EffectEmulators:
         The runs' models are independent and each fits on one BLAS thread, so they are fitted
         ``n_jobs`` at a time (joblib processes); the fits do not depend on ``n_jobs``.
         """
-        from joblib import Parallel, delayed
-
-        from ..validation import check_positive_int
-
         check_positive_int(self.n_jobs, "n_jobs")
         missing = [c for c in ("effect", "effect_value", "success", *AXES) if c not in runs.columns]
         if missing:
@@ -122,7 +120,6 @@ class EffectEmulators:
         return special.ndtr((1 - w) * probit[k] + w * probit[k + 1])
 
 
-_FITTED: dict[tuple[str, int], EffectEmulators] = {}
 
 
 def load_emulators(*, seed: int = 0, n_jobs: int = 2) -> EffectEmulators:
@@ -134,14 +131,9 @@ def load_emulators(*, seed: int = 0, n_jobs: int = 2) -> EffectEmulators:
     two). There is deliberately no on-disk cache of fitted models: it would be a pickle
     to trust.
     """
-    from ..datasets import dataset_path, load_dataset
-    from ..provenance import read_sidecar
-
-    runs = load_dataset("emulators")  # checks the file against its sidecar
-    key = (read_sidecar(dataset_path("emulators"))["sha256"], int(seed))
-    if key not in _FITTED:
-        _FITTED[key] = EffectEmulators(seed=seed, n_jobs=n_jobs).fit(runs)
-    return _FITTED[key]
+    seed = int(seed)
+    return fit_once("emulators", "EffectEmulators", lambda runs: EffectEmulators(seed=seed, n_jobs=n_jobs).fit(runs),
+                    seed)
 
 
 def profile_matrices(X, emulators, n_points: int = _FINE_POINTS) -> dict:

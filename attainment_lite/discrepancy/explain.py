@@ -40,15 +40,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..runs.designs import sobol_design
 from ..space import AXES
 from .detect import detect
-from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, posterior
 from .emulator import profile_matrices
+from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, posterior
 from .likelihood import log_likelihood, profile_log_likelihoods
 from .pairs import explain_pair
-from .reasons import load_reason_model, reason_check, reason_column
+from .reasons import has_reasons, reason_check
 
-__all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain"]
+__all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label"]
 
 #: Every verdict :func:`explain` returns.
 VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained")
@@ -96,8 +97,6 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
 
 def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: int = 0) -> pd.DataFrame:
     """Points of X where the candidates' fitted predictions differ most: trials that would tell them apart."""
-    from ..designs import sobol_design
-
     pool = sobol_design(1024, seed=seed)[list(AXES)]
     preds = np.vstack([emulators.p_matrix(pool, row.effect, [row.phi])[0] for row in candidates.itertuples()])
     spread = preds.max(axis=0) - preds.min(axis=0)
@@ -109,7 +108,8 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
 
 
 def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
-            credible: float = _CREDIBLE, profiles: dict | None = None, pairs: bool = True) -> dict:
+            credible: float = _CREDIBLE, profiles: dict | None = None, pairs: bool = True,
+            reasons=None) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
 
     Parameters
@@ -120,6 +120,10 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     pairs : bool, default True
         When a discrepancy is detected, also fit every pair of effects at once
         (:func:`~attainment_lite.discrepancy.pairs.explain_pair`).
+    reasons : ReasonModel, optional
+        The failure reasons' model (:func:`~attainment_lite.discrepancy.reasons.load_reason_model`),
+        passed like the emulators; with it, and a ``failure_reason`` column in the table,
+        the report carries the reasons' check.
 
     Returns
     -------
@@ -130,11 +134,11 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         (for ``ambiguous``), ``fit_after_p`` (goodness of fit of the best candidate),
         ``reason`` (the verdict in words), ``n_trials``, ``detection`` (the full result) and
         ``reason_check`` (:func:`~attainment_lite.discrepancy.reasons.reason_check` of the failures'
-        reasons at the candidates' φ̂, when the table has a reason column; None otherwise) and
+        reasons at the candidates' φ̂, given ``reasons`` and a reason column; None otherwise) and
         ``pair`` (:func:`~attainment_lite.discrepancy.pairs.explain_pair`'s result when pairs were
         tried, None otherwise; a named pair makes the verdict ``unexplained`` -- no *single* effect
-        explains the trials, a single name is withdrawn -- and leads its reason). The verdict reads
-        success only.
+        explains the trials, a single name is withdrawn -- and leads its reason), and ``named``
+        (:func:`named_cause`: what the diagnosis names). The verdict reads success only.
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
@@ -145,9 +149,10 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     report = {"verdict": None, "effect": None, "phi": None, "phi_interval": None,
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
               "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
-              "n_trials": int(len(y)), "detection": detection, "reason_check": None, "pair": None}
-    if reason_column(measured) is not None:
-        report["reason_check"] = reason_check(measured, load_reason_model(), report["candidates"],
+              "n_trials": int(len(y)), "detection": detection, "reason_check": None, "pair": None,
+              "named": None}
+    if reasons is not None and has_reasons(measured):
+        report["reason_check"] = reason_check(measured, reasons, report["candidates"],
                                               n_boot=n_boot, seed=seed + 2, alpha=ALPHA)
     if detection["p_value"] >= ALPHA:
         report.update(verdict="no_discrepancy", reason=(
@@ -185,4 +190,27 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
             report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, ambiguous_between=None,
                           separating_points=None,
                           reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
+    report["named"] = named_cause(report)
     return report
+
+
+def named_cause(report: dict):
+    """What a diagnosis names: the effect (``explained``), the two effects of a named pair, or None.
+
+    The one rule that the command line, the benches and the chapter read (through the
+    report's ``named`` key) instead of working it out from the verdict and the pair.
+    """
+    if report["verdict"] == "explained":
+        return report["effect"]
+    pair = report.get("pair")
+    if pair is not None and pair["named"]:
+        return list(pair["effects"])
+    return None
+
+
+def verdict_label(report: dict) -> str:
+    """The diagnosis in one word: the named effect, ``"a+b"`` for a named pair, or the verdict."""
+    named = report["named"]
+    if named is None:
+        return report["verdict"]
+    return named if isinstance(named, str) else "+".join(named)

@@ -1,7 +1,7 @@
 """Extend the simulator with a named effect (or a named pair): re-simulate a design in the twin's world and refit.
 
 The extended simulator is the nominal one with the effect at φ̂
-(:class:`attainment_lite.effects.Twin`). Its performance model is fitted, like the
+(:class:`attainment_lite.sim.effects.Twin`). Its performance model is fitted, like the
 nominal one, to trials of the simulator on a design -- the first ``n_design`` points
 of the emulators' Sobol design, with the same trial seeds. The nominal model beside it
 is fitted to the nominal outcomes of the same points (read from the committed
@@ -15,7 +15,14 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+from ..regions.performance_model import PerformanceModel
+from ..runs.datasets import DATASETS, load_dataset
+from ..runs.designs import sobol_design
+from ..runs.sweep import run_sweep
+from ..sim.effects import Twin
 from ..space import AXES
+from ..validation import check_positive_int
+from .emulator import NOMINAL
 
 __all__ = ["Extension", "extension_design", "extend"]
 
@@ -52,11 +59,6 @@ class Extension:
 
 def extension_design(n_design: int) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The first ``n_design`` points of the emulators' design (with their trial seeds) and their nominal trials."""
-    from ..datasets import DATASETS, load_dataset
-    from ..designs import sobol_design
-    from ..validation import check_positive_int
-    from .emulator import NOMINAL
-
     spec = DATASETS["emulators"]
     n_max = spec.arguments["n"]
     check_positive_int(n_design, "n_design")
@@ -80,7 +82,7 @@ def extend(effect, phi: float | None = None, *, n_design: int = 256, seed: int =
 
     Parameters
     ----------
-    effect, phi : the catalogue effect and its value (checked by :class:`~attainment_lite.effects.Twin`),
+    effect, phi : the catalogue effect and its value (checked by :class:`~attainment_lite.sim.effects.Twin`),
         or ``effect`` a dict {effect: φ} of several at once and ``phi`` None
     n_design : int, default 256
         Points of the emulators' design re-simulated (≤ 512); about 0.3 s a trial on two cores.
@@ -91,10 +93,6 @@ def extend(effect, phi: float | None = None, *, n_design: int = 256, seed: int =
         The extended simulator; default ``Twin(effects)``. Given, it replaces the
         twin (a test's stand-in, or a world outside the catalogue).
     """
-    from ..effects import Twin
-    from ..regions import PerformanceModel
-    from ..sweep import run_sweep
-
     if isinstance(effect, dict):
         if phi is not None:
             raise ValueError(f"phi must be None when effect is a dict {{effect: φ}}; got phi = {phi!r}")

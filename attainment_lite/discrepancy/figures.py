@@ -1,6 +1,6 @@
 """Figures of a diagnosis: where measured and simulated success differ, likelihood profiles, power, the gain.
 
-Colours as in :mod:`attainment_lite.plots` (Okabe–Ito, colour-blind safe; PuOr for
+Colours as in :mod:`attainment_lite.figure_style` (Okabe–Ito, colour-blind safe; PuOr for
 signed differences). Each function draws on the axes it is given (or makes them) and
 returns them.
 """
@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..effects import EFFECTS
-from ..plots import OKABE_ITO
+from ..figure_style import OKABE_ITO
+from ..sim.effects import EFFECTS
 from .detect import ANGLE_EDGES, KP_EDGES
 
 __all__ = ["plot_discrepancy_cells", "plot_likelihood_profiles", "plot_power_curve", "plot_model_scores"]
@@ -24,6 +24,7 @@ _MODEL_COLOURS = {"nominal": OKABE_ITO["black"], "extended": OKABE_ITO["blue"], 
 
 def _panel_grid(n: int, **kw):
     """n panels, at most three a row, at the page's width; the unused cells of the last row removed."""
+    # deferred: pyplot costs about 0.7 s at import
     import matplotlib.pyplot as plt
 
     ncols = min(n, 3)
@@ -42,8 +43,10 @@ def plot_discrepancy_cells(cells: pd.DataFrame, axes=None):
     heavy frame marks a cell whose own test rejects at 0.05 (not corrected for the
     number of cells: the overall test is the detection's p-value).
     """
-    import matplotlib.pyplot as plt
+    # deferred: pyplot costs about 0.7 s at import
+    # deferred: pyplot costs about 0.7 s at import
     from matplotlib.patches import Rectangle
+    import matplotlib.pyplot as plt
 
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(_PAGE_WIDTH_IN, 3.4), sharey=True, constrained_layout=True)
@@ -125,6 +128,7 @@ def plot_power_curve(curve: pd.DataFrame, level: float = 0.9, bands: dict | None
 
 def plot_model_scores(table: pd.DataFrame, ax=None):
     """Held-out log-loss per model with its 95 % bootstrap interval (lower is better)."""
+    # deferred: pyplot costs about 0.7 s at import
     import matplotlib.pyplot as plt
 
     if ax is None:

@@ -25,8 +25,13 @@ import numpy as np
 import pandas as pd
 
 from ..metrics import check_outcomes, trial_log_losses
+from ..regions.performance_model import LatentMean, PerformanceModel
+from ..runs.designs import sobol_design
 from ..space import AXES
 from ..validation import check_positive_int, check_probability, check_seed
+from .explain import fit_effects
+from .extension import extend
+from .pairs import fit_pairs
 
 __all__ = ["MODELS", "split_measured", "score_models", "region_agreement", "gain"]
 
@@ -87,8 +92,6 @@ def score_models(models: dict, test: pd.DataFrame, *, reference: str = "nominal"
 
 def region_agreement(model, truth, *, eta: float = 0.8, n_points: int = 4096, seed: int = 0) -> float:
     """Fraction of a Sobol design over X where ``model``'s attainment region (p̂ ≥ η) agrees with ``truth``'s."""
-    from ..designs import sobol_design
-
     X = sobol_design(n_points, seed=seed)[list(AXES)]
     return float(np.mean(model.in_region(X, eta) == truth.in_region(X, eta)))
 
@@ -118,11 +121,6 @@ def gain(measured: pd.DataFrame, emulators, effect: str, *, test_fraction: float
         model over the nominal one, nats per test trial), ``table`` (:func:`score_models`'s
         rows, with ``region_agreement`` when ``truth`` is given) and ``extension``.
     """
-    from ..regions import LatentMean, PerformanceModel
-    from .explain import fit_effects
-    from .extension import extend
-    from .pairs import fit_pairs
-
     names = [effect] if isinstance(effect, str) else list(effect)
     unknown = [e for e in names if e not in emulators.grids_]
     if unknown or not 1 <= len(names) <= 2 or len(set(names)) != len(names):

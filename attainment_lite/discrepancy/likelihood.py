@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
+
+from ..space import AXES
+from .emulator import profile_matrices
 
 __all__ = ["log_likelihood", "profile_log_likelihoods", "likelihood_profiles"]
 
@@ -23,11 +27,6 @@ def likelihood_profiles(measured, emulators):
 
     Columns ``effect``, ``phi`` and ``loglik_gain`` (ℓ(φ) − ℓ₀, nats), for plotting and reading.
     """
-    import pandas as pd
-
-    from ..space import AXES
-    from .emulator import profile_matrices
-
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
     l0 = float(log_likelihood(y, emulators.nominal_p(X)))

@@ -36,6 +36,7 @@ from scipy import special
 from scipy.special import logsumexp
 
 from ..space import AXES
+from .emulator import profile_matrices
 from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, trapezoid_weights
 from .likelihood import log_likelihood
 
@@ -88,8 +89,6 @@ def fit_pairs(measured: pd.DataFrame, emulators, *, profiles: dict | None = None
     marginal posteriors, widened to the emulated values), ``loglik_gain`` (ℓ(φ̂) − ℓ₀, nats)
     and ``log_bf`` (log Bayes factor over the nominal simulator).
     """
-    from .emulator import profile_matrices
-
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
     profiles = profile_matrices(X, emulators) if profiles is None else profiles

@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from tqdm.auto import tqdm
 
 from ..metrics import wilson_interval
+from ..runs.designs import sobol_design
 from ..space import AXES
 from ..validation import check_positive_int, check_real, check_seed
 from .emulator import profile_matrices
@@ -53,7 +55,7 @@ def power_curve(emulators, effect: str, phis, ns, *, n_rep: int = 20, seed: int 
                 progress: bool = False) -> pd.DataFrame:
     """How often the diagnosis names ``effect`` at each size φ and number of trials n.
 
-    For each replicate r, a Sobol design of n points (:func:`~attainment_lite.designs.sobol_design`)
+    For each replicate r, a Sobol design of n points (:func:`~attainment_lite.runs.designs.sobol_design`)
     and outcomes y_i ~ Bernoulli(p̂(x_i | effect, φ)) drawn from the emulator (not the twin:
     see the module docstring), then :func:`~attainment_lite.discrepancy.explain.explain`.
     Replicate r's seed comes from ``numpy.random.SeedSequence(seed)`` and is the same for
@@ -98,15 +100,11 @@ def power_curve(emulators, effect: str, phis, ns, *, n_rep: int = 20, seed: int 
     if not isinstance(progress, (bool, np.bool_)):
         raise ValueError(f"progress must be True or False; got {progress!r}")
 
-    from ..designs import sobol_design
-
     named = np.zeros((len(phis), len(ns)), dtype=int)
     wrong = np.zeros_like(named)
     detected = np.zeros_like(named)
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-
         bar = tqdm(total=n_rep * len(ns) * len(phis), desc=f"power {effect}", unit="rep")
     try:
         for child in np.random.SeedSequence(seed).spawn(n_rep):

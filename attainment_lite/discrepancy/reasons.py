@@ -22,13 +22,14 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from ..data import FAILURE_REASONS
-from ..effects import EFFECTS, nominal_value
+from ..runs.datasets import fit_once
+from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES, DESIGN_SPACE
+from ..trials_table import FAILURE_REASONS
 from ..validation import check_positive_int, check_probability, check_seed
 from .emulator import NOMINAL
 
-__all__ = ["REASONS", "ReasonModel", "load_reason_model", "reason_column", "reason_log_likelihood",
+__all__ = ["REASONS", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
            "reason_check"]
 
 #: The failure reasons, in the order of the model's probability columns ("none" is a success).
@@ -50,6 +51,7 @@ class _RunEstimate:
     """One run's smoothed kNN estimate of P(reason | failure, x)."""
 
     def __init__(self, X: np.ndarray, codes: np.ndarray, k: int, strength: float, floor: float):
+        # deferred: scikit-learn estimators cost up to 2 s at import
         from sklearn.neighbors import NearestNeighbors
 
         counts = np.bincount(codes, minlength=len(REASONS))
@@ -140,34 +142,24 @@ class ReasonModel:
         return low if w == 0 else (1 - w) * low + w * self._run(effect, float(grid[j + 1])).proba(Xs)
 
 
-_FITTED: dict[tuple, ReasonModel] = {}
 
 
 def load_reason_model(*, k: int = _K, strength: float = _STRENGTH, floor: float = _FLOOR) -> ReasonModel:
     """The reason model of the committed ``emulators`` data set, fitted once per process (keyed by its SHA-256)."""
-    from ..datasets import dataset_path, load_dataset
-    from ..provenance import read_sidecar
-
-    runs = load_dataset("emulators")  # checks the file against its sidecar
-    key = (read_sidecar(dataset_path("emulators"))["sha256"], int(k), float(strength), float(floor))
-    if key not in _FITTED:
-        _FITTED[key] = ReasonModel(k=k, strength=strength, floor=floor).fit(runs)
-    return _FITTED[key]
+    return fit_once("emulators", "ReasonModel", lambda runs: ReasonModel(k=k, strength=strength, floor=floor).fit(runs),
+                    int(k), float(strength), float(floor))
 
 
-def reason_column(measured: pd.DataFrame) -> str | None:
-    """The measured table's failure-reason column: ``reason`` (a measured file) or ``failure_reason`` (validated)."""
-    present = [c for c in ("reason", "failure_reason") if c in measured.columns]
-    if len(present) == 2:
-        raise ValueError("measured table has both 'reason' and 'failure_reason'; give the failure reason once")
-    return present[0] if present else None
+def has_reasons(measured: pd.DataFrame) -> bool:
+    """Whether a measured table carries the failure reason (column ``failure_reason``)."""
+    return "failure_reason" in measured.columns
 
 
 def _failures(measured: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray]:
     """The failed trials' x and reason codes, every row's reason checked against its outcome."""
-    col = reason_column(measured)
-    if col is None:
-        raise ValueError("measured table has no failure-reason column ('reason' or 'failure_reason')")
+    col = "failure_reason"
+    if not has_reasons(measured):
+        raise ValueError("measured table has no column 'failure_reason'; the reason check needs each trial's reason")
     if "success" not in measured.columns or not pd.api.types.is_bool_dtype(measured["success"]):
         raise ValueError("measured table: column 'success' must be present and boolean")
     success = measured["success"].to_numpy(bool)

@@ -1,6 +1,7 @@
 """A diagnosis in words, and as the JSON that other tools read.
 
-The JSON keys are a contract: ``verdict``, ``effect``, ``phi``, ``phi_interval``,
+The JSON keys are a contract: ``verdict``, ``named`` (what the diagnosis names: an effect,
+the two effects of a named pair, or null), ``effect``, ``phi``, ``phi_interval``,
 ``p_value``, ``candidates`` (each ``effect``, ``phi``, ``loglik_gain``, with the
 interval, Bayes factor and held-out gain beside them), ``gain`` and ``n_trials``.
 ``gain`` is null unless the extended model's gain was measured
@@ -50,7 +51,7 @@ def report_json(report: dict) -> str:
     detection = report.get("detection") or {}
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
-                                      "n_trials", "reason_check")}
+                                      "n_trials", "reason_check", "named")}
     pair = report.get("pair")
     out["pair"] = None if pair is None else {k: v for k, v in pair.items() if k != "pairs"}
     out["gain"] = gain_summary(report.get("gain"))
