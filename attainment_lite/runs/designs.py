@@ -29,6 +29,7 @@ __all__ = [
     "DESIGN_COLUMNS",
     "grid_design",
     "sobol_design",
+    "random_design",
     "lhs_design",
     "points_design",
     "check_design",
@@ -140,8 +141,10 @@ def _sampled_design(kind: str, n, seed, fixed, n_repeats, space) -> pd.DataFrame
                 # sequence are still a valid (if less balanced) design.
                 warnings.filterwarnings("ignore", message=".*balance properties.*")
                 u = sampler.random(n)
-        else:
+        elif kind == "lhs":
             u = qmc.LatinHypercube(d=len(free), scramble=True, rng=rng).random(n)
+        else:  # independent uniform points: what a lab's log of ad hoc trials looks like
+            u = rng.random((n, len(free)))
         cols.update(_unit_to_space(u, free, space))
     for axis, value in fixed.items():
         cols[axis] = np.full(n, value, dtype=np.int8 if axis == "ice" else np.float64)
@@ -184,6 +187,23 @@ def sobol_design(
         Columns :data:`DESIGN_COLUMNS`; repeats of a point are adjacent.
     """
     return _sampled_design("sobol", n, seed, fixed, n_repeats, space)
+
+
+def random_design(
+    n: int,
+    seed: int,
+    *,
+    fixed: Mapping[str, float] | None = None,
+    n_repeats: int = 1,
+    space: Mapping[str, Sequence[float]] = DESIGN_SPACE,
+) -> pd.DataFrame:
+    """``n`` points drawn independently and uniformly over ``space`` (ice 0 or 1 with equal odds).
+
+    Not space-filling on purpose: measured trials logged as they come (a lab's, a
+    user's) are not a Sobol design, and a diagnosis must be calibrated on such sets
+    too. Parameters as for :func:`sobol_design`.
+    """
+    return _sampled_design("random", n, seed, fixed, n_repeats, space)
 
 
 def lhs_design(
