@@ -14,7 +14,8 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
-``ATTAINMENT_BENCH_NO_GAIN=1`` skips the gain's re-simulation.
+``ATTAINMENT_BENCH_NO_GAIN=1`` skips the gain's re-simulation; ``ATTAINMENT_BENCH_PARTS``
+runs some parts only (comma-separated names of :data:`PARTS`).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from attainment_lite.discrepancy.cases import draw_case
 from attainment_lite.discrepancy.emulator import load_emulators
 from attainment_lite.discrepancy.explain import explain, verdict_label
 from attainment_lite.discrepancy.held_out import gain
+from attainment_lite.discrepancy.reasons import has_reasons, load_reason_model
 from attainment_lite.expectations import parse_expectation
 from attainment_lite.metrics import wilson_interval
 from attainment_lite.runs.designs import sobol_design
@@ -61,6 +63,21 @@ TARGETS = {
 WIDTH_BEFORE: dict[str, float] = {}
 
 
+def _diagnose(measured, emulators):
+    """As ``attainment-lite diagnose`` does: with the reason model when the trials carry their reasons."""
+    kwargs = {"reasons": load_reason_model()} if has_reasons(measured) and _TAKES_REASONS else {}
+    return explain(measured, emulators, n_boot=2000, seed=0, **kwargs)
+
+
+def _takes_reasons() -> bool:
+    import inspect
+
+    return "reasons" in inspect.signature(explain).parameters
+
+
+_TAKES_REASONS = _takes_reasons()
+
+
 def _is_wrong(named: str, truth: str | None) -> bool:
     return named not in SAFE and named != truth
 
@@ -79,7 +96,7 @@ def _first_part(emulators) -> dict:
         design = sobol_design(case.n, seed=case.seed)
         measured = trust_cases._measured(trust_cases._run(f"first_{i:02d}", design, Twin(case.effects())))
         t = time.perf_counter()
-        report = explain(measured, emulators, n_boot=2000, seed=0)
+        report = _diagnose(measured, emulators)
         diagnose_s.append(time.perf_counter() - t)
         named = verdict_label(report)
         covered = report["named"] == case.effect and report["phi_interval"][0] <= case.phi <= report["phi_interval"][1]
@@ -132,7 +149,7 @@ def _false_alarms(emulators) -> dict:
     sets = trust_cases.false_alarm_sets(trust_cases.nominal_pool())
     for n, group in sets.items():
         group = group[:4] if QUICK else group
-        alarms = [explain(s, emulators, n_boot=2000, seed=0)["verdict"] != "no_discrepancy" for s in group]
+        alarms = [_diagnose(s, emulators)["verdict"] != "no_discrepancy" for s in group]
         out.update(_rate(sum(alarms), len(group), f"false_alarm_rate_n{n}"))
     return out
 
@@ -144,7 +161,7 @@ def _naming_and_coverage(emulators) -> dict:
         cases = trust_cases.catalogue_cases(n)[: 4 if QUICK else None]
         named = []
         for case, measured in cases:
-            report = explain(measured, emulators, n_boot=2000, seed=0)
+            report = _diagnose(measured, emulators)
             named.append((verdict_label(report), case.effect))
             own = next(c for c in report["candidates"] if c["effect"] == case.effect)
             lo, hi = emulators.prior(case.effect)
@@ -166,7 +183,7 @@ def _naming_and_coverage(emulators) -> dict:
 def _off_catalogue(emulators) -> dict:
     rows = []
     for cause, measured in trust_cases.off_catalogue_cases()[: 4 if QUICK else None]:
-        rows.append({"cause": cause, "verdict": verdict_label(explain(measured, emulators, n_boot=2000, seed=0))})
+        rows.append({"cause": cause, "verdict": verdict_label(_diagnose(measured, emulators))})
     wrong = [r for r in rows if r["verdict"] not in SAFE]
     return {"off_catalogue_wrong_name_rate": len(wrong) / len(rows), "n_off_catalogue": len(rows),
             "off_catalogue": dict(sorted(Counter(f"{r['cause']} -> {r['verdict']}" for r in rows).items()))}
@@ -177,7 +194,7 @@ def _lab(emulators) -> dict:
     cases = cases[:3] + cases[trust_cases.N_LAB:trust_cases.N_LAB + 3] if QUICK else cases
     hidden, nominal = [], []
     for case, measured in cases:
-        label = verdict_label(explain(measured, emulators, n_boot=2000, seed=0))
+        label = verdict_label(_diagnose(measured, emulators))
         (nominal if case.effect is None else hidden).append((label, case.effect))
     return {"lab_wrong_name_rate": sum(_is_wrong(a, b) for a, b in hidden) / len(hidden),
             "lab_name_accuracy": sum(a == b for a, b in hidden) / len(hidden),
@@ -188,7 +205,7 @@ def _lab(emulators) -> dict:
 def _timing(emulators) -> dict:
     pool = trust_cases.nominal_pool()
     t = time.perf_counter()
-    explain(pool.iloc[:1000], emulators, n_boot=2000, seed=0)
+    _diagnose(pool.iloc[:1000], emulators)
     out = {"diagnose_s_n1000": time.perf_counter() - t}
     path = CASES_DIR / "cold.csv"
     pool.iloc[:150].to_csv(path, index=False)
@@ -201,16 +218,24 @@ def _timing(emulators) -> dict:
     return out
 
 
+#: The parts, in order; ``ATTAINMENT_BENCH_PARTS=false_alarms,naming`` runs some of them.
+PARTS = {"first": _first_part, "false_alarms": _false_alarms, "naming": _naming_and_coverage,
+         "off_catalogue": _off_catalogue, "lab": _lab, "timing": _timing}
+
+
 def run() -> dict:
     t0 = time.perf_counter()
     emulators = load_emulators()
     figures = {"emulator_load_s": time.perf_counter() - t0, "quick": QUICK}
-    figures.update(_first_part(emulators))
-    figures.update(_false_alarms(emulators))
-    figures.update(_naming_and_coverage(emulators))
-    figures.update(_off_catalogue(emulators))
-    figures.update(_lab(emulators))
-    figures.update(_timing(emulators))
+    wanted = os.environ.get("ATTAINMENT_BENCH_PARTS", ",".join(PARTS)).split(",")
+    unknown = [w for w in wanted if w not in PARTS]
+    if unknown:
+        raise ValueError(f"ATTAINMENT_BENCH_PARTS names unknown part(s) {unknown}; known: {list(PARTS)}")
+    for name in wanted:
+        t = time.perf_counter()
+        figures.update(PARTS[name](emulators))
+        figures[f"part_{name}_s"] = time.perf_counter() - t
+    figures["parts"] = wanted
     figures["targets"] = TARGETS
     figures["meets"] = {k: bool(parse_expectation(v)(figures[k])) for k, v in TARGETS.items() if k in figures}
     return figures

@@ -59,3 +59,50 @@ def test_the_simulator_extended_by_the_named_effect_predicts_held_out_trials_bet
     assert 0.06 <= result["phi_train"] <= 0.15
     assert result["log_loss_gain_interval"][0] > 0, table
     assert result["extension"].trials["success"].mean() < result["extension"].nominal_trials["success"].mean()
+
+
+def test_the_committed_nominal_sweeps_in_disjoint_sets_of_300_give_no_discrepancy(emulators):
+    """The regression test of the false alarms that grew with n (issue #24: 9 of 32 such sets were called
+    wrong when p̂ was taken as exact). The emulators' error scale κ is calibrated on these very trials, so
+    this checks the construction in-sample; the bench measures fresh nominal runs at 150, 300 and 600."""
+    import pandas as pd
+
+    from attainment_lite.runs.datasets import load_dataset
+
+    trials = pd.concat([load_dataset("sweep400"), load_dataset("sweep2000")], ignore_index=True)
+    order = np.random.default_rng(2448).permutation(len(trials))
+    for i in range(len(trials) // 300):
+        report = explain(trials.iloc[order[i * 300:(i + 1) * 300]], emulators, n_boot=1000, seed=0)
+        assert report["verdict"] == "no_discrepancy", f"set {i}: {report['reason']}"
+
+
+def test_the_error_model_is_checked_on_fresh_runs_between_the_emulated_values(emulators):
+    """The committed `effects` runs (a design the emulators never saw): torque limit 25 N·m and control
+    latency 0.10 s lie between emulated values. Each is detected, and its 99 % interval holds the truth."""
+    from attainment_lite.runs.datasets import EFFECT_TEST_VALUES, load_dataset
+
+    runs = load_dataset("effects")
+    for effect in ("torque_limit", "control_latency"):
+        truth = EFFECT_TEST_VALUES[effect]
+        assert truth not in emulators.grids_[effect]
+        report = explain(runs[runs["effect"] == effect], emulators, n_boot=1000, seed=0, credible=0.99)
+        own = next(c for c in report["candidates"] if c["effect"] == effect)
+        assert report["named"] == effect, report["reason"]
+        assert own["phi_low"] <= truth <= own["phi_high"], own
+
+
+def test_the_emulators_error_scale_is_calibrated_and_round_trips_through_plain_arrays(emulators, tmp_path):
+    from attainment_lite.discrepancy.emulator import EffectEmulators
+    from attainment_lite.space import AXES
+
+    cal = emulators.error_calibration_
+    assert emulators.error_scale_ == cal["scales"][int(np.argmax(cal["log_marginal_likelihood"]))]
+    assert cal["n_trials"] == 2448
+    emulators.save(tmp_path / "e.npz")
+    back = EffectEmulators.load(tmp_path / "e.npz")
+    X = simulate_case(HiddenCase(None, None, 20, seed=3))[list(AXES)]
+    assert np.array_equal(back.p_matrix(X, "payload", [12.0, 33.0]), emulators.p_matrix(X, "payload", [12.0, 33.0]))
+    assert back.error_scale_ == emulators.error_scale_
+    (tmp_path / "e.npz.json").write_text('{"format": "something else"}')
+    with pytest.raises(ValueError, match="format"):
+        EffectEmulators.load(tmp_path / "e.npz")

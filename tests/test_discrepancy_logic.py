@@ -95,10 +95,10 @@ def test_diagnose_prints_the_verdict_and_writes_the_json(tmp_path, monkeypatch, 
     def fake_gain(measured, emus, effect, **kwargs):
         """The gain's plumbing, not its physics (tests/test_discrepancy.py runs the real one)."""
         calls.append((effect, kwargs["n_design"]))
-        table = pd.DataFrame({"model": list(MODELS), "log_loss": [0.5, 0.2, 0.3, 0.4], "log_loss_low": 0.1,
+        table = pd.DataFrame({"model": list(MODELS), "log_loss": [0.5, 0.2, 0.3, 0.25, 0.4], "log_loss_low": 0.1,
                               "log_loss_high": 0.6, "brier": 0.1, "brier_low": 0.05, "brier_high": 0.2,
-                              "log_loss_gain": [0.0, 0.3, 0.2, 0.1], "gain_low": [0.0, 0.1, 0.0, -0.1],
-                              "gain_high": [0.0, 0.5, 0.4, 0.3]})
+                              "log_loss_gain": [0.0, 0.3, 0.2, 0.25, 0.1], "gain_low": [0.0, 0.1, 0.0, 0.05, -0.1],
+                              "gain_high": [0.0, 0.5, 0.4, 0.45, 0.3]})
         return {"effect": effect, "phi_train": 2.9, "n_train": 133, "n_test": 67, "n_design": kwargs["n_design"],
                 "log_loss_gain": 0.3, "log_loss_gain_interval": [0.1, 0.5], "table": table, "extension": object()}
 

@@ -457,3 +457,24 @@ def test_binary_ice_predicts_as_before_whatever_the_option(bernoulli400):
 def test_bad_settings_are_refused_by_name_before_fitting(sweep400, kw, match):
     with pytest.raises(ValueError, match=match):
         PerformanceModel(**kw).fit(sweep400[list(AXES)], sweep400["success"])
+
+
+def test_a_model_on_another_models_kernel_keeps_it_and_fits_only_the_latent(sweep400):
+    X, y = sweep400[list(AXES)], sweep400["success"]
+    base = PerformanceModel(seed=0).fit(X.iloc[:200], y.iloc[:200])
+    other = PerformanceModel(seed=0, kernel_of=base).fit(X.iloc[200:], y.iloc[200:])
+    assert other.lengthscales_ == base.lengthscales_ and other.outputscale_ == base.outputscale_
+    assert other.n_iter_ == 0 and not np.allclose(other.predict_success(X), base.predict_success(X))
+    with pytest.raises(ValueError, match="kernel_of must be a PerformanceModel fitted on the Laplace path"):
+        PerformanceModel(kernel_of=PerformanceModel()).fit(X, y)
+
+
+def test_the_joint_latent_covariance_agrees_with_the_marginal_variances_and_round_trips(sweep400):
+    X, y = sweep400[list(AXES)], sweep400["success"]
+    model = PerformanceModel(seed=0).fit(X, y)
+    mu, cov = model.latent_cov(X.iloc[:30])
+    mean, var = model.latent(X.iloc[:30])
+    assert np.allclose(mu, mean) and np.allclose(np.diag(cov), var, rtol=1e-8, atol=1e-10)
+    assert np.all(np.linalg.eigvalsh(cov) > -1e-8)
+    back = PerformanceModel.from_laplace_arrays(model.laplace_arrays(), seed=0)
+    assert np.array_equal(back.predict_success(X), model.predict_success(X))

@@ -2,9 +2,13 @@
 
 Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnostics):
 
+- :mod:`~attainment_lite.discrepancy.uncertainty`: the emulators' own error at the measured
+  points (a low-rank basis of their joint posterior), the marginal likelihood that
+  integrates it, and function draws for the nulls;
 - :mod:`~attainment_lite.discrepancy.emulator`: p̂(x | effect, φ) from the committed
-  emulator runs, fitted once and cached;
-- :mod:`~attainment_lite.discrepancy.likelihood`: Bernoulli log-likelihoods;
+  emulator runs (one shared kernel, an error scale calibrated on held-out nominal
+  trials), fitted once and cached as plain arrays;
+- :mod:`~attainment_lite.discrepancy.likelihood`: Bernoulli log-likelihoods, per trial and marginal;
 - :mod:`~attainment_lite.discrepancy.evidence`: the margins a name needs, the posterior over φ
   and its intervals, the goodness of fit after extension;
 - :mod:`~attainment_lite.discrepancy.reasons`: P(failure reason | x, effect, φ) from the emulator runs,
@@ -22,6 +26,8 @@ Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnos
 - :mod:`~attainment_lite.discrepancy.report`: the verdict in words and as JSON;
 - :mod:`~attainment_lite.discrepancy.figures`: the diagnosis's figures (where, profiles, power, gain);
 - :mod:`~attainment_lite.discrepancy.power`: how many measured trials name an effect of a given size;
+- :mod:`~attainment_lite.discrepancy.trust`: false alarms on nominal trials at growing n, with and
+  without the emulators' error counted, and interval coverage;
 - :mod:`~attainment_lite.discrepancy.cases`: hidden effects drawn for the tests and the bench.
 """
 
@@ -33,8 +39,10 @@ from .held_out import gain
 from .pairs import explain_pair, fit_pairs
 from .power import power_curve, trials_needed
 from .reasons import ReasonModel, load_reason_model, reason_check, reason_log_likelihood
+from .trust import ExactView, false_alarms, interval_coverage
 
 __all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explain", "VERDICTS",
            "power_curve", "trials_needed",
            "fit_pairs", "explain_pair", "Extension", "extend", "gain",
-           "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check"]
+           "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check",
+           "ExactView", "false_alarms", "interval_coverage"]

@@ -6,26 +6,43 @@ prior (:data:`attainment_lite.runs.datasets.EMULATOR_GRID`), all with the same s
 performance model (:class:`attainment_lite.regions.performance_model.PerformanceModel`) is fitted to
 each run; between grid values the probit of p̂ is interpolated linearly in φ. The
 common seeds make neighbouring runs differ by the effect, not by the draw of the
-design, so the interpolation follows the effect.
+design, so the interpolation follows the effect. Every run's model shares the
+nominal model's kernel (``shared_kernel``): fitted one by one, the hyper-parameters
+jumped between neighbouring values of φ (an angle length-scale 32 → 28 → 12 → 35) and
+made the likelihood bumpy in φ.
 
-Nothing here depends on measured data: the emulators are fitted once per process
-(:func:`load_emulators`) and reused by every diagnosis.
+Each model is a GP, so it knows its own error: :meth:`EffectEmulators.bases` gives the
+latent's joint posterior at the measured points, which the evidence integrates
+(:mod:`~attainment_lite.discrepancy.uncertainty`). The scale of that error (κ,
+``error_scale_``) is calibrated on the committed nominal sweeps, trials the emulators
+never saw.
+
+Nothing here depends on measured data: the emulators are fitted once, kept as plain
+arrays in the cache (an ``.npz`` with a JSON sidecar, keyed by the data file's digest;
+never a pickle) and loaded by every diagnosis (:func:`load_emulators`).
 """
 
 from __future__ import annotations
+
+import json
 
 from joblib import Parallel, delayed
 import numpy as np
 import pandas as pd
 from scipy import special
 
+from ..atomic import atomic_write, atomic_write_text
+from ..paths import CACHE_DIR
 from ..regions.performance_model import PerformanceModel
-from ..runs.datasets import fit_once
+from ..runs.datasets import dataset_path, fit_once, load_dataset
+from ..runs.provenance import read_sidecar
 from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES
 from ..validation import check_positive_int
+from .uncertainty import ErrorBasis, blend, error_basis, marginal_log_likelihood
 
-__all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "profile_matrices"]
+__all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "emulators_cache_path", "profile_matrices", "ERROR_SCALES",
+           "CALIBRATION_DATASETS"]
 
 #: Label of the nominal simulator's run in the emulators data set.
 NOMINAL = "nominal"
@@ -33,9 +50,17 @@ _P_FLOOR = 1e-6  # p̂ is kept this far from 0 and 1: the simulator's outcomes a
 _FINE_POINTS = 81  # φ values a profile is evaluated at, beside the emulated ones
 
 
-def _fit_run(X: pd.DataFrame, y: pd.Series, seed: int):
+#: Candidate scales κ of the emulators' posterior covariance; the calibration picks one.
+ERROR_SCALES = tuple(2.0 ** k for k in range(-2, 7))
+#: Nominal trials the emulators never saw, on which κ is calibrated.
+CALIBRATION_DATASETS = ("sweep400", "sweep2000")
+#: Version of the emulators' file format in the cache.
+_FORMAT = "attainment_lite.emulators/2"
+
+
+def _fit_run(X: pd.DataFrame, y: pd.Series, seed: int, kernel_of=None):
     """One run's performance model (a joblib task)."""
-    return PerformanceModel(seed=seed).fit(X, y)
+    return PerformanceModel(seed=seed, kernel_of=kernel_of).fit(X, y)
 
 
 class EffectEmulators:
@@ -47,6 +72,8 @@ class EffectEmulators:
         Seed of the performance models (their fits are deterministic in it).
     n_jobs : int, default 2
         Processes the runs' models are fitted in.
+    shared_kernel : bool, default True
+        Fit every effect's runs with the nominal model's kernel held fixed.
 
     Attributes
     ----------
@@ -56,11 +83,17 @@ class EffectEmulators:
         The fitted models; the nominal one is stored once under ``(NOMINAL, None)``.
     nominal_values_ : dict effect -> float
         φ of the nominal simulator.
+    error_scale_ : float
+        κ, the scale of the models' posterior covariance that held-out nominal trials
+        support (1 until :meth:`calibrate_error`).
+    error_calibration_ : dict
+        κ's candidates and their held-out log marginal likelihoods (nats), and the trials used.
     """
 
-    def __init__(self, seed: int = 0, n_jobs: int = 2):
+    def __init__(self, seed: int = 0, n_jobs: int = 2, shared_kernel: bool = True):
         self.seed = seed
         self.n_jobs = n_jobs
+        self.shared_kernel = shared_kernel
 
     def fit(self, runs: pd.DataFrame) -> "EffectEmulators":
         """Fit one performance model per run of the emulators table (columns ``effect``, ``effect_value``).
@@ -85,10 +118,100 @@ class EffectEmulators:
                 raise ValueError(f"emulator runs have no run of effect {effect!r}")
             tables.update({(effect, value): own[own["effect_value"] == value] for value in values})
             self.grids_[effect] = np.array(sorted(values + [self.nominal_values_[effect]]))
+        nominal_model = _fit_run(nominal[list(AXES)], nominal["success"], self.seed)
+        others = {k: v for k, v in tables.items() if k != (NOMINAL, None)}
+        kernel_of = nominal_model if self.shared_kernel else None
         models = Parallel(n_jobs=self.n_jobs, backend="loky")(
-            delayed(_fit_run)(t[list(AXES)], t["success"], self.seed) for t in tables.values())
-        self.models_ = dict(zip(tables, models))
+            delayed(_fit_run)(t[list(AXES)], t["success"], self.seed, kernel_of) for t in others.values())
+        self.models_ = {(NOMINAL, None): nominal_model, **dict(zip(others, models))}
+        self.error_scale_ = 1.0
+        self.error_calibration_ = {}
         return self
+
+    # -- the models' own error ---------------------------------------------------------------
+    def bases(self, X, effects=None) -> dict:
+        """Each model's latent at the rows of X as an :class:`~attainment_lite.discrepancy.uncertainty.ErrorBasis`.
+
+        Keyed as :attr:`models_`; κ (``error_scale_``) applied. ``effects`` limits the
+        models to those effects (and the nominal one).
+        """
+        keys = [k for k in self.models_ if effects is None or k[0] == NOMINAL or k[0] in effects]
+        out = {}
+        for key in keys:
+            mu, cov = self.models_[key].latent_cov(X)
+            out[key] = error_basis(mu, cov, scale=self.error_scale_)
+        return out
+
+    def effect_bases(self, bases: dict, effect: str, phis) -> list[ErrorBasis]:
+        """The latent at each φ of ``phis``: the blend of the two emulated neighbours' bases."""
+        phis = np.asarray(phis, dtype=float)
+        grid = self.grids_[effect]
+        self._check_range(effect, phis)
+        k = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
+        w = (phis - grid[k]) / (grid[k + 1] - grid[k])
+
+        def at(value):
+            return bases[(NOMINAL, None)] if value == self.nominal_values_[effect] else bases[(effect, value)]
+
+        return [blend(at(grid[i]), at(grid[i + 1]), float(wi)) for i, wi in zip(k, w)]
+
+    def calibrate_error(self, trials: pd.DataFrame, scales=ERROR_SCALES) -> "EffectEmulators":
+        """Choose κ by the held-out marginal likelihood of nominal trials the emulators never saw.
+
+        A GP's posterior covariance is its own account of its error; κ says how far to
+        trust that account: κ > 1 when the emulator errs more than it thinks. Picked from
+        ``scales`` by maximum marginal likelihood of ``trials`` (type-II maximum likelihood).
+        """
+        X, y = trials[list(AXES)], trials["success"].to_numpy(bool)
+        mu, cov = self.models_[(NOMINAL, None)].latent_cov(X)
+        unit = error_basis(mu, cov)
+        scaled = [ErrorBasis(unit.mu, unit.L * np.sqrt(s), unit.d * s) for s in scales]
+        loglik = marginal_log_likelihood(y, scaled)
+        self.error_scale_ = float(scales[int(np.argmax(loglik))])
+        self.error_calibration_ = {"scales": [float(s) for s in scales], "log_marginal_likelihood": loglik.tolist(),
+                                   "n_trials": int(len(y))}
+        return self
+
+    # -- plain arrays ---------------------------------------------------------------------
+    def save(self, path) -> None:
+        """The fitted emulators as an ``.npz`` of plain arrays and a JSON sidecar beside it (no pickle)."""
+        arrays, index = {}, []
+        for i, ((effect, value), model) in enumerate(self.models_.items()):
+            for name, array in model.laplace_arrays().items():
+                arrays[f"m{i}_{name}"] = array
+            index.append([effect, value])
+        meta = {"format": _FORMAT, "seed": int(self.seed), "shared_kernel": bool(self.shared_kernel),
+                "models": index, "grids": {e: g.tolist() for e, g in self.grids_.items()},
+                "nominal_values": self.nominal_values_, "error_scale": self.error_scale_,
+                "error_calibration": self.error_calibration_}
+        with atomic_write(path, "wb") as fh:
+            np.savez(fh, **arrays)
+        atomic_write_text(f"{path}.json", json.dumps(meta, indent=1) + "\n")
+
+    @classmethod
+    def load(cls, path) -> "EffectEmulators":
+        """Emulators saved by :meth:`save`; a file of another format is refused."""
+        meta = json.loads(open(f"{path}.json", encoding="utf-8").read())
+        if meta.get("format") != _FORMAT:
+            raise ValueError(f"{path}: format {meta.get('format')!r}; expected {_FORMAT!r}")
+        self = cls(seed=meta["seed"], shared_kernel=meta["shared_kernel"])
+        with np.load(path, allow_pickle=False) as f:
+            self.models_ = {}
+            for i, (effect, value) in enumerate(meta["models"]):
+                arrays = {name: f[f"m{i}_{name}"] for name in PerformanceModel.LAPLACE_ARRAYS}
+                key = (effect, None if value is None else float(value))
+                self.models_[key] = PerformanceModel.from_laplace_arrays(arrays, seed=meta["seed"])
+        self.grids_ = {e: np.array(g, dtype=float) for e, g in meta["grids"].items()}
+        self.nominal_values_ = {e: float(v) for e, v in meta["nominal_values"].items()}
+        self.error_scale_ = float(meta["error_scale"])
+        self.error_calibration_ = meta["error_calibration"]
+        return self
+
+    def _check_range(self, effect: str, phis: np.ndarray) -> None:
+        lo, hi = self.grids_[effect][0], self.grids_[effect][-1]
+        if phis.min() < lo or phis.max() > hi:
+            raise ValueError(f"{effect}: φ must lie in the emulator's range [{lo:g}, {hi:g}]; "
+                             f"got [{phis.min():g}, {phis.max():g}]")
 
     def _model(self, effect: str, value: float):
         if value == self.nominal_values_[effect]:
@@ -109,10 +232,7 @@ class EffectEmulators:
         """p̂(x_i | effect, φ_j) as an array (len(phis), n): probit interpolated between grid values."""
         phis = np.asarray(phis, dtype=float)
         grid = self.grids_[effect]
-        lo, hi = grid[0], grid[-1]
-        if phis.min() < lo or phis.max() > hi:
-            raise ValueError(f"{effect}: φ must lie in the emulator's range [{lo:g}, {hi:g}]; "
-                             f"got [{phis.min():g}, {phis.max():g}]")
+        self._check_range(effect, phis)
         probit = np.vstack([special.ndtri(np.clip(self._model(effect, g).predict_success(X), _P_FLOOR,
                                                   1 - _P_FLOOR)) for g in grid])
         k = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
@@ -122,18 +242,36 @@ class EffectEmulators:
 
 
 
-def load_emulators(*, seed: int = 0, n_jobs: int = 2) -> EffectEmulators:
-    """The emulators fitted to the committed ``emulators`` data set, fitted once per process.
+def emulators_cache_path(seed: int = 0):
+    """Where the fitted emulators of the committed data (this file digest, this seed) are kept."""
+    digest = read_sidecar(dataset_path("emulators"))["sha256"][:16]
+    return CACHE_DIR / f"emulators-{digest}-seed{int(seed)}.npz"
 
-    The data file is checked against its sidecar on every call; the fit (27 Laplace
-    models of 512 trials, seconds) is kept in memory for the process, keyed by the
-    file's SHA-256 and ``seed``, in ``n_jobs`` processes (about 60 s on one core, 30 s on
-    two). There is deliberately no on-disk cache of fitted models: it would be a pickle
-    to trust.
+
+def _fit_or_load(runs: pd.DataFrame, seed: int, n_jobs: int) -> EffectEmulators:
+    path = emulators_cache_path(seed)
+    try:
+        return EffectEmulators.load(path)
+    except (OSError, ValueError, KeyError, json.JSONDecodeError):
+        pass  # no cache yet, or one of another format: fit and write it
+    calibration = pd.concat([load_dataset(name) for name in CALIBRATION_DATASETS], ignore_index=True)
+    emulators = EffectEmulators(seed=seed, n_jobs=n_jobs).fit(runs).calibrate_error(calibration)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    emulators.save(path)
+    return emulators
+
+
+def load_emulators(*, seed: int = 0, n_jobs: int = 2) -> EffectEmulators:
+    """The emulators of the committed ``emulators`` data set: from the cache, or fitted once and cached.
+
+    The data file is checked against its sidecar on every call. The first call fits
+    the 27 models (the nominal one's kernel searched, the others' fixed to it) in
+    ``n_jobs`` processes, calibrates κ on the committed nominal sweeps and writes the
+    result to :func:`emulators_cache_path` as plain arrays; later calls, in any
+    process, read it back in a fraction of a second. Kept in memory per process too.
     """
     seed = int(seed)
-    return fit_once("emulators", "EffectEmulators", lambda runs: EffectEmulators(seed=seed, n_jobs=n_jobs).fit(runs),
-                    seed)
+    return fit_once("emulators", "EffectEmulators", lambda runs: _fit_or_load(runs, seed, n_jobs), seed)
 
 
 def profile_matrices(X, emulators, n_points: int = _FINE_POINTS) -> dict:

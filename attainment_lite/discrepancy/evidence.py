@@ -12,9 +12,10 @@ import numpy as np
 from scipy.special import logsumexp
 
 from .likelihood import log_likelihood
+from .uncertainty import draw_outcomes
 
-__all__ = ["ALPHA", "STRONG_LOG_BF", "bayes_factor_text", "trapezoid_weights", "posterior", "widen_to_grid", "credible_interval",
-           "goodness_of_fit"]
+__all__ = ["ALPHA", "STRONG_LOG_BF", "BF_PRINT_CAP_LOG10", "bayes_factor_text", "trapezoid_weights", "posterior",
+           "widen_to_grid", "credible_interval", "hpd_interval", "goodness_of_fit"]
 
 #: Level of the detection test and of the goodness-of-fit test after extension.
 ALPHA = 0.05
@@ -22,11 +23,19 @@ ALPHA = 0.05
 STRONG_LOG_BF = float(np.log(20.0))
 
 
+#: The largest Bayes factor a report prints as a number. The evidence integrates the
+#: emulators' own error, whose scale is calibrated on about 2400 held-out nominal trials
+#: (a few nats of marginal likelihood tell the scales apart); a factor beyond 10^4
+#: rests on the tails of that error model, which no held-out check resolves.
+BF_PRINT_CAP_LOG10 = 4
+
+
 def bayes_factor_text(log_bf: float) -> str:
-    """A Bayes factor from its log, in words a report can print (powers of ten past float range)."""
-    if log_bf < 700:
-        return f"{np.exp(log_bf):.3g}"
-    return f"10^{log_bf / np.log(10):.0f}"
+    """A Bayes factor from its log, as a report prints it: a number up to 10^4, "more than 10^4" beyond."""
+    if log_bf / np.log(10) > BF_PRINT_CAP_LOG10:
+        return f"more than 10^{BF_PRINT_CAP_LOG10}"
+    value = np.exp(log_bf)
+    return f"{value:.3g}" if value >= 0.01 else f"{value:.1e}"
 
 
 def trapezoid_weights(phi: np.ndarray) -> np.ndarray:
@@ -65,8 +74,30 @@ def credible_interval(phi: np.ndarray, cdf: np.ndarray, credible: float, grid: n
                          float(np.interp((1 + credible) / 2, cdf, phi)), grid)
 
 
-def goodness_of_fit(y: np.ndarray, p: np.ndarray, *, n_boot: int = 2000, seed: int = 0) -> float:
-    """p-value of outcomes y under probabilities p: the deviance test, its null by parametric bootstrap."""
+def hpd_interval(phi: np.ndarray, loglik: np.ndarray, credible: float) -> tuple[float, float]:
+    """The highest-posterior-density ``credible`` interval of φ (uniform prior on the grid's range).
+
+    The posterior's density on the fine grid, ranked; the smallest set of grid cells
+    holding ``credible`` of the mass, reported as its hull (one interval: the profile
+    is unimodal in the cases that matter, and a hull never reports less than the set).
+    """
+    phi = np.asarray(phi, float)
+    density = np.exp(loglik - np.max(loglik))
+    widths = np.diff(phi)
+    cell = 0.5 * (density[1:] + density[:-1]) * widths  # trapezoid mass of each cell
+    order = np.argsort(-(cell / widths))
+    mass = np.cumsum(cell[order]) / cell.sum()
+    keep = order[:int(np.searchsorted(mass, credible) + 1)]
+    return float(phi[keep.min()]), float(phi[keep.max() + 1])
+
+
+def goodness_of_fit(y: np.ndarray, p: np.ndarray, *, n_boot: int = 2000, seed: int = 0, basis=None) -> float:
+    """p-value of outcomes y under probabilities p: the deviance test, its null by parametric bootstrap.
+
+    With ``basis`` (the model's latent posterior at the trials), the null's outcomes come
+    from function draws, so the emulator's own error is part of the null.
+    """
     rng = np.random.default_rng(seed)
-    boot = -2 * log_likelihood(rng.random((n_boot, len(y))) < p, p)
+    null = draw_outcomes(basis, n_boot, rng) if basis is not None else rng.random((n_boot, len(y))) < p
+    boot = -2 * log_likelihood(null, p)
     return float((1 + np.sum(boot >= -2 * log_likelihood(y, p))) / (1 + n_boot))

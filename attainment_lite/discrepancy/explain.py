@@ -1,11 +1,17 @@
 """Name the cause: fit each catalogue effect's φ to the measured outcomes and compare them.
 
-For each effect, the emulators give p̂(x_i | φ) on a fine grid of φ over its prior
-(:func:`~attainment_lite.discrepancy.emulator.profile_matrices`); the measured outcomes give the likelihood profile ℓ(φ).
-With a uniform prior over the prior's range:
+For each effect, the emulators give the latent of p̂(x_i | φ) with its joint posterior
+on a fine grid of φ over its prior; the measured outcomes give the likelihood ℓ(φ),
+the emulator's own error integrated (:mod:`~attainment_lite.discrepancy.uncertainty`: a
+trial where the emulator is unsure cannot carry the evidence alone, and errors that
+the emulator makes at many points at once count once). With a uniform prior over the
+prior's range:
 
-- φ̂ is the profile's maximum, and its 90 % interval the equal-tailed credible interval,
-  widened outwards to the nearest emulated values of φ (the emulator's resolution);
+- φ̂ is the posterior's mode, and its 90 % interval the highest-posterior-density
+  interval of the continuous posterior (it keeps an end of the prior when the posterior
+  piles up there, where an equal-tailed one cannot; exact emulators without a posterior, such as the
+  tests' analytic ones, keep the per-trial likelihood and the interval widened to the
+  emulated values);
 - the effect's evidence is its marginal likelihood, and the *Bayes factor* of two
   explanations their ratio (the nominal simulator is every effect at its nominal φ);
 - its out-of-sample gain is the k-fold held-out log-likelihood over the nominal model
@@ -21,14 +27,14 @@ of X where their predictions differ most: the trials that would separate them), 
 best one is added).
 
 What a name means: the catalogued effect that reproduces the measured outcomes. A
-cause outside the catalogue with the same signature is named as that effect -- on this
-simulator a less grippy ramp reads as an angle bias and a heavier wheel rotor as a
-lower torque limit (the slipping side's gain limit depends on their ratio), both with
-overwhelming Bayes factors (``bench_reasons`` measures both, known
-limitations). Telling such causes apart needs other evidence than success, e.g. the
-failure reason or the camera's angle reading: when the measured table has the reasons,
-the report carries their check (:mod:`~attainment_lite.discrepancy.reasons`), which
-does not change the verdict.
+cause outside the catalogue with the same signature in success can be named as that
+effect -- on this simulator a heavier wheel rotor reads as a lower torque limit (the
+slipping side's gain limit depends on their ratio). Telling such causes apart needs
+other evidence than success: when the measured table has the failures' reasons and
+the reason model is given, the reasons criticise the best candidate
+(:mod:`~attainment_lite.discrepancy.reasons`), and a candidate whose reasons disagree
+with the failures is not named (``unexplained``): its stalls and slides do not look
+like the data's.
 
 Pairs of effects are fitted at once too (:mod:`~attainment_lite.discrepancy.pairs`); a pair
 is named only with the same margins, over the best single effect among them, and then no
@@ -44,16 +50,22 @@ from ..runs.designs import sobol_design
 from ..space import AXES
 from .detect import detect
 from .emulator import profile_matrices
-from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, posterior
-from .likelihood import log_likelihood, profile_log_likelihoods
+from .evidence import (ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, hpd_interval,
+    posterior)
+from .likelihood import log_likelihood, marginal_profiles, nominal_marginal, profile_log_likelihoods
 from .pairs import explain_pair
 from .reasons import has_reasons, reason_check
+from .uncertainty import predictive
 
-__all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label"]
+__all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label",
+           "has_error_model"]
 
 #: Every verdict :func:`explain` returns.
 VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained")
 _CREDIBLE = 0.90
+def has_error_model(emulators) -> bool:
+    """Whether the emulators know their own error (a joint posterior at any points)."""
+    return hasattr(emulators, "bases")
 
 
 def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) -> float:
@@ -68,29 +80,47 @@ def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) ->
 
 
 def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = None, k_folds: int = 5,
-                seed: int = 0, credible: float = _CREDIBLE) -> pd.DataFrame:
+                seed: int = 0, credible: float = _CREDIBLE, bases: dict | None = None,
+                marginal: dict | None = None) -> pd.DataFrame:
     """Every catalogue effect fitted to the measured outcomes: a row each, best evidence first.
 
     Columns: ``effect``, ``phi`` (φ̂), ``phi_low``/``phi_high`` (the ``credible`` interval, 90 %),
     ``nominal_phi``, ``loglik_gain`` (ℓ(φ̂) − ℓ₀, nats), ``log_bf`` (log Bayes factor over
-    the nominal simulator) and ``cv_gain`` (k-fold held-out log-likelihood gain, nats).
+    the nominal simulator), ``cv_gain`` (k-fold held-out log-likelihood gain, nats) and
+    ``log_bf_trialwise`` (the Bayes factor with p̂ taken as exact, which the pairs compare
+    with). For emulators with an error model ℓ integrates it (``bases``: their latent
+    posteriors at the measured points, computed when not given; ``marginal``: the marginal
+    profiles, as :func:`~attainment_lite.discrepancy.detect.detect` takes them).
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
     profiles = profile_matrices(X, emulators) if profiles is None else profiles
+    if bases is None and has_error_model(emulators):
+        bases = emulators.bases(X)
     p0 = emulators.nominal_p(X)
-    l0 = float(log_likelihood(y, p0))
+    l0_trialwise = float(log_likelihood(y, p0))
+    if bases is not None and marginal is None:
+        marginal = {"l0": nominal_marginal(y, bases), "profiles": marginal_profiles(y, emulators, bases)}
+    l0 = marginal["l0"] if bases is not None else l0_trialwise
     rows = []
     for effect, prof in profiles.items():
-        phi, P = prof["phi"], prof["p"]
-        loglik = profile_log_likelihoods(y, P)
-        log_evidence, cdf = posterior(phi, loglik)
+        P = prof["p"]
+        trialwise = profile_log_likelihoods(y, P)
+        log_evidence_trialwise, _ = posterior(prof["phi"], trialwise)
+        if bases is not None:
+            phi, loglik = marginal["profiles"][effect]
+            log_evidence, _ = posterior(phi, loglik)
+            low, high = hpd_interval(phi, loglik, credible)
+        else:
+            phi, loglik = prof["phi"], trialwise
+            log_evidence, cdf = posterior(phi, loglik)
+            low, high = credible_interval(phi, cdf, credible, emulators.grids_[effect])
         best = int(np.argmax(loglik))
-        low, high = credible_interval(phi, cdf, credible, emulators.grids_[effect])
         rows.append({
             "effect": effect, "phi": float(phi[best]), "phi_low": low, "phi_high": high,
             "nominal_phi": float(prof["nominal"]), "loglik_gain": float(loglik[best] - l0),
-            "log_bf": log_evidence - l0, "cv_gain": _cv_gain(y, P, p0, k_folds, seed),
+            "log_bf": log_evidence - l0, "cv_gain": _cv_gain(y, P, emulators.nominal_p(X), k_folds, seed),
+            "log_bf_trialwise": log_evidence_trialwise - l0_trialwise,
         })
     return pd.DataFrame(rows).sort_values("log_bf", ascending=False, ignore_index=True)
 
@@ -109,7 +139,7 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
 
 def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
             credible: float = _CREDIBLE, profiles: dict | None = None, pairs: bool = True,
-            reasons=None) -> dict:
+            reasons=None, bases: dict | None = None) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
 
     Parameters
@@ -117,6 +147,10 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     profiles : dict, optional
         The effects' p̂ matrices from :func:`~attainment_lite.discrepancy.emulator.profile_matrices`
         at the measured points, reused when the caller has them.
+    bases : dict, optional
+        The models' latent posteriors at the measured points
+        (:meth:`~attainment_lite.discrepancy.emulator.EffectEmulators.bases`), reused when the
+        caller has them (they depend on the points, not the outcomes).
     pairs : bool, default True
         When a discrepancy is detected, also fit every pair of effects at once
         (:func:`~attainment_lite.discrepancy.pairs.explain_pair`).
@@ -143,8 +177,14 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
     profiles = profile_matrices(X, emulators) if profiles is None else profiles
-    detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles)
-    candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed, credible=credible)
+    if bases is None and has_error_model(emulators):
+        bases = emulators.bases(X)
+    marginal = None if bases is None else {"l0": nominal_marginal(y, bases),
+                                           "profiles": marginal_profiles(y, emulators, bases)}
+    detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles, bases=bases,
+                       marginal=marginal)
+    candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed, credible=credible, bases=bases,
+                             marginal=marginal)
     best, second = candidates.iloc[0], candidates.iloc[1]
     report = {"verdict": None, "effect": None, "phi": None, "phi_interval": None,
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
@@ -158,7 +198,9 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         report.update(verdict="no_discrepancy", reason=(
             f"the measured outcomes are consistent with the nominal simulator (p = {detection['p_value']:.3g})"))
         return report
-    fit_after_p = goodness_of_fit(y, emulators.p_matrix(X, best.effect, [best.phi])[0], n_boot=n_boot, seed=seed + 1)
+    best_basis = emulators.effect_bases(bases, best.effect, [best.phi])[0] if bases is not None else None
+    p_best = predictive(best_basis) if best_basis is not None else emulators.p_matrix(X, best.effect, [best.phi])[0]
+    fit_after_p = goodness_of_fit(y, p_best, n_boot=n_boot, seed=seed + 1, basis=best_basis)
     report["fit_after_p"] = fit_after_p
     if best.log_bf < STRONG_LOG_BF:
         report.update(verdict="unexplained", reason=(
@@ -174,6 +216,12 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         report.update(verdict="unexplained", reason=(
             f"{best.effect} = {best.phi:.3g} fits best, but the measured outcomes still disagree with the "
             f"simulator extended by it (p = {fit_after_p:.3g}): a cause outside the catalogue, or more than one"))
+    elif report["reason_check"] is not None and not report["reason_check"]["agrees"]:
+        rc = report["reason_check"]
+        report.update(verdict="unexplained", reason=(
+            f"{best.effect} = {best.phi:.3g} reproduces the successes, but the failures' reasons disagree with it "
+            f"(reason check p = {rc['combined_p_value']:.3g}): a cause outside the catalogue whose successes "
+            "look like this effect's, or more than one"))
     else:
         report.update(verdict="explained", effect=best.effect, phi=float(best.phi),
                       phi_interval=[float(best.phi_low), float(best.phi_high)], reason=(
@@ -183,7 +231,9 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           "catalogued effect that reproduces the measurements: a cause outside the catalogue with "
                           "the same signature cannot be excluded"))
     if pairs:
-        pair = explain_pair(measured, emulators, float(best.log_bf), profiles=profiles, n_boot=n_boot,
+        # the pairs' evidence takes p̂ as exact: compared with the single effects' on the same terms
+        best_trialwise = float(candidates["log_bf_trialwise"].max())
+        pair = explain_pair(measured, emulators, best_trialwise, profiles=profiles, n_boot=n_boot,
                             seed=seed + 3, credible=credible)
         report["pair"] = pair
         if pair["named"]:  # a single name, if any, is withdrawn: one effect does not explain the trials

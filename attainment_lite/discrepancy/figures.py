@@ -19,7 +19,7 @@ __all__ = ["plot_discrepancy_cells", "plot_likelihood_profiles", "plot_power_cur
 _SIGNIFICANT = 0.05
 _PAGE_WIDTH_IN = 7.4  # the book's text width: figures drawn at it are read at their font sizes
 _MODEL_COLOURS = {"nominal": OKABE_ITO["black"], "extended": OKABE_ITO["blue"], "correction": OKABE_ITO["orange"],
-                  "measured_only": OKABE_ITO["purple"]}
+                  "extended_correction": OKABE_ITO["sky"], "measured_only": OKABE_ITO["purple"]}
 
 
 def _panel_grid(n: int, **kw):

@@ -10,6 +10,8 @@ models of p̂(x), each an answer a practitioner could give:
 - ``correction``: the nominal model plus a GP on its probit-scale residual, fitted to
   the training trials -- the Kennedy–O'Hagan style baseline (probit rather than logit,
   the performance model's link);
+- ``extended_correction``: the full Kennedy–O'Hagan model, the *extended* simulator plus
+  a discrepancy GP on its probit residual, fitted to the training trials;
 - ``measured_only``: a performance model fitted to the training trials alone.
 
 Scores on the test part: log-loss and Brier score with percentile bootstrap intervals
@@ -36,7 +38,7 @@ from .pairs import fit_pairs
 __all__ = ["MODELS", "split_measured", "score_models", "region_agreement", "gain"]
 
 #: The models :func:`gain` compares, in the order of its table.
-MODELS = ("nominal", "extended", "correction", "measured_only")
+MODELS = ("nominal", "extended", "correction", "extended_correction", "measured_only")
 
 
 def split_measured(measured: pd.DataFrame, test_fraction: float = 1 / 3, seed: int = 0):
@@ -141,6 +143,8 @@ def gain(measured: pd.DataFrame, emulators, effect: str, *, test_fraction: float
         "nominal": ext.nominal_model,
         "extended": ext.model,
         "correction": PerformanceModel(seed=seed, prior_mean=LatentMean(ext.nominal_model)).fit(Xt, yt),
+        # the full Kennedy–O'Hagan model: the extended simulator and a discrepancy δ(x) on top
+        "extended_correction": PerformanceModel(seed=seed, prior_mean=LatentMean(ext.model)).fit(Xt, yt),
         "measured_only": PerformanceModel(seed=seed).fit(Xt, yt),
     }
     table = score_models(models, test, n_boot=n_boot, seed=seed)

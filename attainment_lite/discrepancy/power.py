@@ -24,7 +24,7 @@ from ..runs.designs import sobol_design
 from ..space import AXES
 from ..validation import check_positive_int, check_real, check_seed
 from .emulator import profile_matrices
-from .explain import explain
+from .explain import explain, has_error_model
 
 __all__ = ["MIN_TRIALS", "power_curve", "trials_needed"]
 
@@ -114,10 +114,12 @@ def power_curve(emulators, effect: str, phis, ns, *, n_rep: int = 20, seed: int 
             for j, n in enumerate(ns):
                 X = sobol_design(n, seed=rep_seed)[list(AXES)]
                 profiles = profile_matrices(X, emulators)  # independent of φ: once per design
+                bases = emulators.bases(X) if has_error_model(emulators) else None
                 P = emulators.p_matrix(X, effect, phis)
                 for i in range(len(phis)):
                     measured = X.assign(success=uniforms[:n] < P[i])
-                    report = explain(measured, emulators, n_boot=n_boot, seed=rep_seed, profiles=profiles)
+                    report = explain(measured, emulators, n_boot=n_boot, seed=rep_seed, profiles=profiles,
+                                     bases=bases)
                     is_explained = report["verdict"] == "explained"
                     named[i, j] += is_explained and report["effect"] == effect
                     wrong[i, j] += is_explained and report["effect"] != effect

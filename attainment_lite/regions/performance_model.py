@@ -491,6 +491,12 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         *correction* to that function (Kennedy & O'Hagan's discrepancy term), and far
         from the trials p̂ returns to it. None: a constant, the probit of the observed
         success rate. Bernoulli Laplace path only (n ≤ :data:`LAPLACE_MAX_N`).
+    kernel_of : PerformanceModel or None, default None
+        A fitted Laplace model whose kernel hyper-parameters (signal variance and
+        length-scales) are held fixed: only the latent posterior is fitted, not the
+        kernel. Emulators of one simulator over a grid of an effect's values share one
+        kernel this way, so that their predictions move with the effect and not with
+        each fit's own hyper-parameters. Bernoulli Laplace path only.
 
     Attributes
     ----------
@@ -508,7 +514,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
     def __init__(self, likelihood: str = "bernoulli", *, n_inducing: int | None = None,
                  batch_size: int | None = None, n_iter: int | None = None,
                  learning_rate: float | None = None, seed: int = 0, progress: bool = False,
-                 prior_mean=None):
+                 prior_mean=None, kernel_of=None):
         self.likelihood = likelihood
         self.n_inducing = n_inducing
         self.batch_size = batch_size
@@ -517,6 +523,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         self.seed = seed
         self.progress = progress
         self.prior_mean = prior_mean
+        self.kernel_of = kernel_of
 
     # -- fitting -----------------------------------------------------------
 
@@ -549,6 +556,15 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                              "successes and failures")
         Z = _scale(Xa)
         offset = self._prior_mean_at(Xa, n) if self.prior_mean is not None else None
+        if self.kernel_of is not None:
+            source = self.kernel_of
+            if getattr(source, "method_", None) != "laplace":
+                raise ValueError("kernel_of must be a PerformanceModel fitted on the Laplace path; got "
+                                 f"{type(source).__name__} with method {getattr(source, 'method_', None)!r}")
+            if self.likelihood != "bernoulli" or n > LAPLACE_MAX_N or self.n_inducing is not None \
+                    or self.batch_size is not None:
+                raise ValueError(f"kernel_of holds the Laplace path's kernel fixed: likelihood='bernoulli', at most "
+                                 f"{LAPLACE_MAX_N} trials, no n_inducing/batch_size; got {n} trials")
         if self.likelihood == "gaussian":
             if self.n_inducing is not None or self.batch_size is not None:
                 raise ValueError("n_inducing and batch_size apply to likelihood='bernoulli' only; "
@@ -622,8 +638,20 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 bar.close()
         return res, lap, mean
 
+    def _laplace_fixed(self, Z: np.ndarray, y: np.ndarray, offset: np.ndarray | None = None):
+        """The Laplace posterior at ``kernel_of``'s hyper-parameters: one mode, no kernel search."""
+        ys = np.where(y, 1.0, -1.0)
+        mean = offset if offset is not None else float(special.ndtri(np.clip(y.mean(), 0.02, 0.98)))
+        lap = _Laplace(Z, ys, mean)
+        theta = np.r_[math.log(self.kernel_of.outputscale_), np.log(self.kernel_of._ls_scaled)]
+        value, _ = lap.objective(theta)
+        return optimize.OptimizeResult(x=theta, fun=value, nit=0), lap, mean
+
     def _fit_laplace(self, Z: np.ndarray, y: np.ndarray, offset: np.ndarray | None = None) -> None:
-        res, lap, mean = self._laplace_theta(Z, y, self.n_iter or 100, offset)
+        if self.kernel_of is not None:
+            res, lap, mean = self._laplace_fixed(Z, y, offset)
+        else:
+            res, lap, mean = self._laplace_theta(Z, y, self.n_iter or 100, offset)
         if offset is not None:
             mean = None  # the prior mean is the function, evaluated at each prediction
         theta = res.x
@@ -786,6 +814,55 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         check_is_fitted(self, msg="this PerformanceModel is not fitted yet; call fit(X, y) first")
         return self._latent(_check_X(X, hint="the latent takes 0/1 ice only; for a probability of ice use "
                                               "predict_success(X, ice='probability')"))
+
+    def latent_cov(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Posterior mean and *joint* covariance of the latent f at the rows of X (Laplace path).
+
+        The covariance says how the model's errors at the rows go together: what an
+        emulator's own error does to many measured trials at once (0/1 ice only).
+        """
+        check_is_fitted(self, msg="this PerformanceModel is not fitted yet; call fit(X, y) first")
+        if self.method_ != "laplace":
+            raise ValueError(f"latent_cov needs the Laplace path (at most {LAPLACE_MAX_N} trials); "
+                             f"this model is {self.method_!r}")
+        Xa = _check_X(X, hint="the latent takes 0/1 ice only")
+        Z = _scale(Xa)
+        st = self._state
+        base = st["mean"] if st["mean"] is not None else self._prior_mean_at(Xa, len(Xa))
+        Ks = _rbf(Z, st["Z"], self._ls_scaled, self.outputscale_)
+        cov = _rbf(Z, Z, self._ls_scaled, self.outputscale_) - (Ks @ st["A"]) @ Ks.T
+        return base + Ks @ st["alpha"], 0.5 * (cov + cov.T)
+
+    #: The arrays :meth:`laplace_arrays` writes and :meth:`from_laplace_arrays` reads.
+    LAPLACE_ARRAYS = ("Z", "alpha", "A", "mean", "ls_scaled", "outputscale")
+
+    def laplace_arrays(self) -> dict[str, np.ndarray]:
+        """The fitted Laplace posterior as plain arrays (an ``.npz`` file, no pickle): all that predicting needs."""
+        check_is_fitted(self, msg="this PerformanceModel is not fitted yet; call fit(X, y) first")
+        st = self._state if self.method_ == "laplace" else None
+        if st is None or st["mean"] is None:
+            raise ValueError("laplace_arrays needs a Laplace fit with a constant prior mean (no prior_mean function)")
+        return {"Z": st["Z"], "alpha": st["alpha"], "A": st["A"], "mean": np.array(st["mean"]),
+                "ls_scaled": self._ls_scaled, "outputscale": np.array(self.outputscale_)}
+
+    @classmethod
+    def from_laplace_arrays(cls, arrays, **params) -> "PerformanceModel":
+        """A fitted model from :meth:`laplace_arrays`' arrays (``params``: the constructor's, as fitted)."""
+        missing = [k for k in cls.LAPLACE_ARRAYS if k not in arrays]
+        if missing:
+            raise ValueError(f"arrays lack {missing}; expected those of PerformanceModel.laplace_arrays")
+        model = cls(**params)
+        model._state = {"Z": np.asarray(arrays["Z"], float), "alpha": np.asarray(arrays["alpha"], float),
+                        "A": np.asarray(arrays["A"], float), "mean": float(arrays["mean"])}
+        model._ls_scaled = np.asarray(arrays["ls_scaled"], float)
+        model.outputscale_ = float(arrays["outputscale"])
+        model.method_ = "laplace"
+        model.n_active_ = int(len(model._state["alpha"]))
+        model.classes_ = np.array([False, True])
+        model.n_features_in_ = len(AXES)
+        model.feature_names_in_ = np.array(AXES, dtype=object)
+        model.lengthscales_ = {f: float(l * s) for f, l, s in zip(AXES, model._ls_scaled, _SPAN)}
+        return model
 
     def _latent(self, Xa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Z = _scale(Xa)

@@ -1,0 +1,161 @@
+"""The emulators' own error at the measured points, and the likelihood that counts it.
+
+An emulator's p̂(x | φ) is a GP fitted to finitely many simulated trials, so it is
+wrong -- by an amount its posterior knows, and wrong *together* at nearby points: an
+error in where the boundary lies moves every trial near it at once. Treating p̂ as
+exact makes the evidence against the simulator grow with every measured trial, even
+when the robot is the simulator. Here the latent f of each emulated model at the
+measured points is kept as its joint posterior N(μ, Σ), and the evidence integrates it:
+
+- :func:`error_basis`: μ and a low-rank factor L of Σ (its leading eigenvectors, which
+  carry the shared errors), the rest d kept per trial, Σ ≈ L Lᵀ + diag(d);
+- :func:`blend`: between two emulated values of φ the latent's mean and covariance
+  blend linearly, so the likelihood moves smoothly with φ;
+- :func:`marginal_log_likelihood`: log ∫ Π Bernoulli(y_i | Φ(f_i)) N(f; μ, LLᵀ + diag d) df,
+  by Laplace's method in the low-rank weights (the diagonal part integrated exactly
+  per trial: Φ(f/√(1 + d))), for many φ at once;
+- :func:`draw_outcomes`: outcomes from function draws of the posterior -- a null that
+  holds the emulator's error as well as the Bernoulli noise.
+
+The scale ``error_scale`` (κ, multiplying Σ) is calibrated on nominal trials the
+emulators never saw (:meth:`~attainment_lite.discrepancy.emulator.EffectEmulators.calibrate_error`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import special
+
+__all__ = ["ErrorBasis", "error_basis", "blend", "marginal_log_likelihood", "draw_outcomes", "predictive", "MAX_RANK"]
+
+#: Leading directions of Σ kept per emulated model; the rest is integrated per trial.
+MAX_RANK = 24
+#: Share of Σ's trace the kept directions must reach (fewer suffice when Σ is smooth).
+_TRACE_SHARE = 0.995
+_NEWTON_STEPS = 30
+_NEWTON_TOL = 1e-8
+
+
+class ErrorBasis(tuple):
+    """(μ, L, d) of one model at n points: mean (n,), factor (n, r), per-trial rest (n,)."""
+
+    __slots__ = ()
+
+    def __new__(cls, mu, L, d):
+        return super().__new__(cls, (np.asarray(mu, float), np.asarray(L, float), np.asarray(d, float)))
+
+    @property
+    def mu(self):
+        return self[0]
+
+    @property
+    def L(self):
+        return self[1]
+
+    @property
+    def d(self):
+        return self[2]
+
+
+def error_basis(mu: np.ndarray, cov: np.ndarray, *, max_rank: int = MAX_RANK, scale: float = 1.0) -> ErrorBasis:
+    """μ and Σ (scaled by ``scale``) as a low-rank factor of the leading eigen-directions plus a per-trial rest."""
+    cov = np.asarray(cov, float) * float(scale)
+    values, vectors = np.linalg.eigh(cov)
+    values, vectors = values[::-1].clip(min=0.0), vectors[:, ::-1]
+    total = values.sum()
+    if total <= 0:
+        return ErrorBasis(mu, np.zeros((len(mu), 0)), np.zeros(len(mu)))
+    r = int(np.searchsorted(np.cumsum(values) / total, _TRACE_SHARE) + 1)
+    r = max(1, min(r, max_rank, len(mu)))
+    L = vectors[:, :r] * np.sqrt(values[:r])
+    d = np.clip(np.diag(cov) - np.einsum("ij,ij->i", L, L), 0.0, None)
+    return ErrorBasis(mu, L, d)
+
+
+def blend(low: ErrorBasis, high: ErrorBasis, w: float) -> ErrorBasis:
+    """The latent a fraction ``w`` of the way from one emulated φ to the next: means and covariances blend.
+
+    The mean is the probit interpolation the point predictions use; the covariance is
+    (1 − w)Σ_low + wΣ_high (the factors stacked with weights √(1 − w) and √w). Blending
+    the two posteriors as independent variables instead would shrink the error midway
+    between emulated values -- exactly where the emulator knows least -- and put dips in
+    the likelihood at every midpoint.
+    """
+    return ErrorBasis((1 - w) * low.mu + w * high.mu, np.hstack([np.sqrt(1 - w) * low.L, np.sqrt(w) * high.L]),
+                      (1 - w) * low.d + w * high.d)
+
+
+def _stack(bases: list[ErrorBasis]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(J, n), (J, n, R) and (J, n): bases padded to one rank R with zero columns."""
+    R = max(b.L.shape[1] for b in bases)
+    n = len(bases[0].mu)
+    L = np.zeros((len(bases), n, R))
+    for j, b in enumerate(bases):
+        L[j, :, :b.L.shape[1]] = b.L
+    return np.stack([b.mu for b in bases]), L, np.stack([b.d for b in bases])
+
+
+def _log_phi_and_derivatives(z: np.ndarray):
+    """log Φ(z), its first derivative λ(z) = φ(z)/Φ(z) and minus its second, λ(z)(z + λ(z)) (stable in the tails)."""
+    log_cdf = special.log_ndtr(z)
+    lam = np.exp(-0.5 * z * z - 0.5 * np.log(2 * np.pi) - log_cdf)
+    return log_cdf, lam, lam * (z + lam)
+
+
+def marginal_log_likelihood(y: np.ndarray, bases: list[ErrorBasis]) -> np.ndarray:
+    """log p(y | model j) for each basis j, the latent integrated over its joint posterior (Laplace in the weights).
+
+    With L = 0 this is Σ_i log Φ(±μ_i/√(1 + d_i)), the per-trial predictive; the shared
+    directions L make it smaller the more the data lean on what the emulator is unsure of.
+    """
+    s = np.where(np.asarray(y, bool), 1.0, -1.0)
+    mu, L, d = _stack(bases)
+    c = np.sqrt(1.0 + d)
+    a = s / c  # z = a (μ + L w)
+    J, n, R = L.shape
+    w = np.zeros((J, R))
+    eye = np.eye(R)
+    Lt = L.transpose(0, 2, 1)
+
+    def psi(w):
+        z = a * (mu + np.einsum("jnr,jr->jn", L, w))
+        return special.log_ndtr(z).sum(axis=1) - 0.5 * np.sum(w * w, axis=1)
+
+    current = psi(w)
+    for _ in range(_NEWTON_STEPS if R else 0):
+        z = a * (mu + np.einsum("jnr,jr->jn", L, w))
+        _, lam, curv = _log_phi_and_derivatives(z)
+        grad = np.einsum("jnr,jn->jr", L, a * lam) - w
+        H = eye + np.matmul(Lt, L * (curv * a * a)[..., None])
+        step = np.linalg.solve(H, grad[..., None])[..., 0]
+        t = np.ones(J)
+        for _ in range(20):  # Ψ is concave: halve the steps that do not ascend
+            trial = psi(w + t[:, None] * step)
+            worse = trial < current - 1e-12
+            if not worse.any():
+                break
+            t = np.where(worse, t / 2, t)
+        w = w + t[:, None] * step
+        new = psi(w)
+        done = np.all(np.abs(new - current) < _NEWTON_TOL * np.maximum(1.0, np.abs(new)))
+        current = new
+        if done:
+            break
+    z = a * (mu + np.einsum("jnr,jr->jn", L, w))
+    _, _, curv = _log_phi_and_derivatives(z)
+    H = eye + np.matmul(Lt, L * (curv * a * a)[..., None])
+    _, logdet = np.linalg.slogdet(H)
+    return current - 0.5 * logdet
+
+
+def predictive(basis: ErrorBasis) -> np.ndarray:
+    """Each trial's success probability under the basis, E[Φ(f_i)] = Φ(μ_i / √(1 + Var f_i)): the draws' marginals."""
+    mu, L, d = basis
+    return special.ndtr(mu / np.sqrt(1.0 + np.einsum("ij,ij->i", L, L) + d))
+
+
+def draw_outcomes(basis: ErrorBasis, n_draws: int, rng: np.random.Generator) -> np.ndarray:
+    """``n_draws`` outcome vectors (n_draws, n): a latent function drawn from the posterior, then Bernoulli outcomes."""
+    mu, L, d = basis
+    f = mu + rng.standard_normal((n_draws, L.shape[1])) @ L.T + rng.standard_normal((n_draws, len(mu))) * np.sqrt(d)
+    return rng.random((n_draws, len(mu))) < special.ndtr(f)
