@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 
 #: What a user's mistake raises (a bug raises anything else).
 USER_ERRORS = (ValueError, OSError, RuntimeError)
@@ -326,7 +327,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            # a warning for the user (copied rows in a measured file) is one line, like an error
+            warnings.showwarning = lambda message, category, *_a, **_k: print(
+                f"attainment-lite {args.command}: warning: {message}", file=sys.stderr)
+            return args.func(args)
     except USER_ERRORS as exc:
         if args.debug:
             raise

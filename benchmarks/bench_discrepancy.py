@@ -2,10 +2,11 @@
 
 Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
 
-- the first (the figures kept from before issue #24): 30 hidden catalogue effects and
-  30 nominal cases, n = 150 each on a Sobol design, drawn from :data:`BENCH_SEED`; for
-  every named case the gain as ``attainment-lite diagnose`` measures it
-  (:func:`attainment_lite.discrepancy.held_out.gain`, :data:`GAIN_DESIGN_N` trials re-simulated);
+- the first (the keys kept from before issue #24): 30 hidden catalogue effects at
+  n = 150 on a Sobol design each (the trust cases'); for every named case the gain as
+  ``attainment-lite diagnose`` measures it (:func:`attainment_lite.discrepancy.held_out.gain`,
+  :data:`GAIN_DESIGN_N` trials re-simulated); false alarms on consecutive Sobol chunks of
+  the committed ``sweep2000`` (``false_alarm_rate``, ``false_alarm_rate_sobol``);
 - "how far to trust the verdict" (issue #24): false alarms on disjoint random sets of
   fresh nominal trials at n = 150, 300 and 600, with Wilson 95 % upper bounds; naming at
   n = 300; the 90 % interval's coverage of the true φ and its width; seven causes off
@@ -28,20 +29,17 @@ from collections import Counter, defaultdict
 
 import numpy as np
 
-from attainment_lite.discrepancy.cases import draw_case
 from attainment_lite.discrepancy.emulator import load_emulators
 from attainment_lite.discrepancy.explain import explain, verdict_label
 from attainment_lite.discrepancy.held_out import gain
 from attainment_lite.discrepancy.reasons import has_reasons, load_reason_model
 from attainment_lite.expectations import parse_expectation
 from attainment_lite.metrics import wilson_interval
-from attainment_lite.runs.designs import sobol_design
-from attainment_lite.sim.effects import Twin
+from attainment_lite.runs.datasets import load_dataset
 
 from . import trust_cases
 from .trust_cases import CASES_DIR
 
-BENCH_SEED = 20261215  # not a seed the tests draw from
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
 NO_GAIN = os.environ.get("ATTAINMENT_BENCH_NO_GAIN") == "1"
 GAIN_DESIGN_N = 256
@@ -88,19 +86,20 @@ def _rate(k: int, n: int, key: str) -> dict:
 
 
 def _first_part(emulators) -> dict:
-    n_hidden = n_nominal = 6 if QUICK else 30
-    rng = np.random.default_rng(BENCH_SEED)
-    cases = [draw_case(rng) for _ in range(n_hidden)] + [draw_case(rng, nominal=True) for _ in range(n_nominal)]
+    """Naming at n = 150 (the trust cases' 30 hidden effects), the gain, and false alarms on a Sobol design.
+
+    The Sobol sets are consecutive chunks of the committed ``sweep2000`` (a Sobol design the
+    emulators never saw), beside the random sets of :func:`_false_alarms`.
+    """
+    cases = trust_cases.catalogue_cases(150)[: 6 if QUICK else None]
     rows, diagnose_s = [], []
-    for i, case in enumerate(cases):
-        design = sobol_design(case.n, seed=case.seed)
-        measured = trust_cases._measured(trust_cases._run(f"first_{i:02d}", design, Twin(case.effects())))
+    for case, measured in cases:
         t = time.perf_counter()
         report = _diagnose(measured, emulators)
         diagnose_s.append(time.perf_counter() - t)
         named = verdict_label(report)
         covered = report["named"] == case.effect and report["phi_interval"][0] <= case.phi <= report["phi_interval"][1]
-        row = {"truth": case.effect or "nominal", "phi": case.phi, "named": named, "covered": covered}
+        row = {"truth": case.effect, "phi": case.phi, "named": named, "covered": covered}
         if isinstance(report["named"], str) and not NO_GAIN:
             g = gain(measured, emulators, report["named"], n_design=GAIN_DESIGN_N, seed=0, progress=False)
             scores = g["table"].set_index("model")["log_loss"]
@@ -109,17 +108,18 @@ def _first_part(emulators) -> dict:
                        beats_correction=bool(scores["extended"] < scores["correction"]),
                        beats_measured_only=bool(scores["extended"] < scores["measured_only"]))
         rows.append(row)
-    hidden = [r for r in rows if r["truth"] != "nominal"]
-    nominal = [r for r in rows if r["truth"] == "nominal"]
-    correct = [r for r in hidden if r["named"] == r["truth"]]
+    sobol = load_dataset("sweep2000")
+    sobol_sets = [sobol.iloc[i * 150:(i + 1) * 150] for i in range(3 if QUICK else len(sobol) // 150)]
+    sobol_alarms = [_diagnose(s, emulators)["verdict"] != "no_discrepancy" for s in sobol_sets]
+    correct = [r for r in rows if r["named"] == r["truth"]]
     confusion = Counter(f"{r['truth']} -> {r['named']}" for r in rows)
     return {
-        "n_hidden": len(hidden), "n_nominal": len(nominal), "n_measured": 150,
-        "name_accuracy": len(correct) / len(hidden),
-        "wrong_name_rate": sum(_is_wrong(r["named"], r["truth"]) for r in hidden) / len(hidden),
+        "n_hidden": len(rows), "n_measured": 150,
+        "name_accuracy": len(correct) / len(rows),
+        "wrong_name_rate": sum(_is_wrong(r["named"], r["truth"]) for r in rows) / len(rows),
         "phi_coverage": (sum(r["covered"] for r in correct) / len(correct)) if correct else float("nan"),
-        "false_alarm_rate": sum(r["named"] != "no_discrepancy" for r in nominal) / len(nominal),
-        "false_alarm_rate_sobol": sum(r["named"] != "no_discrepancy" for r in nominal) / len(nominal),
+        **_rate(sum(sobol_alarms), len(sobol_alarms), "false_alarm_rate_sobol"),
+        "false_alarm_rate": sum(sobol_alarms) / len(sobol_alarms),
         **_gain_figures([r for r in rows if "gain" in r]),
         "diagnose_s": float(np.median(diagnose_s)), "diagnose_s_max": float(np.max(diagnose_s)),
         "confusion": dict(sorted(confusion.items())),

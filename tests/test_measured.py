@@ -127,3 +127,18 @@ def test_effects_are_parsed_from_name_value_pairs():
         parse_effects("payload=1,payload=2")
     with pytest.raises(ValueError, match="needs a number"):
         parse_effects("payload=heavy")
+
+
+def test_rows_copied_down_to_their_time_are_warned_about_and_kept():
+    from attainment_lite.runs.measured import CopiedRowsWarning
+
+    df = _measured(20).assign(time_s=np.linspace(3.0, 9.0, 20))
+    doubled = pd.concat([df, df], ignore_index=True)
+    with pytest.warns(CopiedRowsWarning, match="20 row\\(s\\) repeat an earlier row exactly, time_s included"):
+        table = validate_measured(doubled)
+    assert len(table) == 40  # warned, not dropped: the user decides
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CopiedRowsWarning)
+        validate_measured(pd.concat([df, df.assign(time_s=df["time_s"] + 0.01)], ignore_index=True))  # repeats: legal

@@ -20,6 +20,7 @@ is expected.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import pandas as pd
@@ -32,7 +33,7 @@ from ..validation import check_positive_int
 from .designs import check_in_space, sobol_design
 from .sweep import run_sweep
 
-__all__ = ["MEASURED_COLUMNS", "MIN_MEASURED_TRIALS", "validate_measured", "load_measured", "save_measured",
+__all__ = ["CopiedRowsWarning", "MEASURED_COLUMNS", "MIN_MEASURED_TRIALS", "validate_measured", "load_measured", "save_measured",
            "check_measured_path", "parse_effects", "measure_twin"]
 
 #: The columns a measured table must have.
@@ -79,12 +80,33 @@ def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS
         check_in_space(table, why=" that the simulator was explored on")
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
+    _warn_copied_rows(table, source)
     successes = int(table["success"].sum())
     if successes in (0, len(table)):
         only = "successes" if successes else "failures"
         raise ValueError(f"{source} holds {only} only ({len(table)} trials); comparing it with the simulator "
                          "needs both outcomes")
     return table
+
+
+class CopiedRowsWarning(UserWarning):
+    """Measured rows identical down to the trial's duration: most likely a file pasted into itself."""
+
+
+def _warn_copied_rows(table: pd.DataFrame, source: str) -> None:
+    """Warn when rows repeat exactly, ``time_s`` included (repeated points are legal; identical timings are not)."""
+    if "time_s" not in table.columns:
+        return
+    columns = [c for c in table.columns if c != "trial_id"]
+    copies = table.duplicated(subset=columns, keep="first")
+    if "failure_reason" in table.columns:  # a timed-out trial lasts the time limit: repeats of one are legal
+        copies &= table["failure_reason"].astype(str) != "timeout"
+    if copies.any():
+        ids = table.loc[copies, "trial_id"].astype(str).tolist()
+        warnings.warn(f"{source}: {len(ids)} row(s) repeat an earlier row exactly, time_s included "
+                      f"(first: {', '.join(ids[:3])}); a file concatenated with itself? Repeated trials at one "
+                      "point are legal, but two trials do not last the same time to the last digit, and "
+                      "copies count the same evidence twice", CopiedRowsWarning, stacklevel=3)
 
 
 def load_measured(path: str | os.PathLike, *, min_trials: int = MIN_MEASURED_TRIALS) -> pd.DataFrame:
