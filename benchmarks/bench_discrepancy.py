@@ -57,8 +57,10 @@ TARGETS = {
     "diagnose_s": "<= 60", "diagnose_cold_s": "<= 5",
 }
 #: Each effect's median 90 % interval width as a fraction of its prior's range before #24
-#: (grid-cell intervals), measured by this bench's second part on the pre-#24 code.
-WIDTH_BEFORE: dict[str, float] = {}
+#: (grid-cell intervals): measured by this bench's naming part on the pre-#24 code (c709b1b),
+#: on the same cached cases, 2026-12-18.
+WIDTH_BEFORE: dict[str, float] = {"angle_bias": 0.1875, "control_latency": 0.4667, "ice_friction": 0.1286,
+                                  "payload": 0.35, "torque_limit": 0.2143}
 
 
 def _diagnose(measured, emulators):
