@@ -38,7 +38,7 @@ from ..metrics import wilson_interval
 from ..space import AXES
 from .emulator import NOMINAL, profile_matrices
 from .evidence import posterior
-from .likelihood import log_likelihood, marginal_profiles, nominal_marginal, profile_log_likelihoods
+from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
 from .uncertainty import draw_outcomes, predictive
 
 __all__ = ["DetectionResult", "detect", "discrepancy_cells"]
@@ -120,7 +120,7 @@ def detect(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int =
     p0 = emulators.nominal_p(X)
     profiles = profile_matrices(X, emulators) if profiles is None else profiles
     rng = np.random.default_rng(seed)
-    if bases is None and hasattr(emulators, "bases"):
+    if bases is None and has_error_model(emulators):
         bases = emulators.bases(X, effects=())
     if bases is not None:  # outcomes drawn under H0, the emulator's own error included
         y_boot = draw_outcomes(bases[(NOMINAL, None)], n_boot, rng)
@@ -149,7 +149,7 @@ def detect(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int =
     test = "likelihood_ratio_bootstrap"
     if bases is not None:
         if marginal is None:
-            marginal = {"l0": nominal_marginal(y, bases), "profiles": marginal_profiles(y, emulators, bases)}
+            marginal = marginal_evidence(y, emulators, bases)
         log_bf = max(posterior(phi, loglik)[0] - marginal["l0"] for phi, loglik in marginal["profiles"].values())
         observed["catalogue_lr"] = float(log_bf)
         p["catalogue_lr"] = float(min(1.0, len(marginal["profiles"]) * np.exp(-log_bf)))

@@ -52,7 +52,7 @@ from .detect import detect
 from .emulator import profile_matrices
 from .evidence import (ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, hpd_interval,
     posterior)
-from .likelihood import log_likelihood, marginal_profiles, nominal_marginal, profile_log_likelihoods
+from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
 from .pairs import explain_pair
 from .reasons import has_reasons, reason_check
 from .uncertainty import predictive
@@ -63,11 +63,6 @@ __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "name
 #: Every verdict :func:`explain` returns.
 VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained")
 _CREDIBLE = 0.90
-def has_error_model(emulators) -> bool:
-    """Whether the emulators know their own error (a joint posterior at any points)."""
-    return hasattr(emulators, "bases")
-
-
 def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) -> float:
     """k-fold held-out log-likelihood gain over the nominal model, φ fitted on the other folds."""
     folds = np.random.default_rng(seed).permutation(len(y)) % k
@@ -100,7 +95,7 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
     p0 = emulators.nominal_p(X)
     l0_trialwise = float(log_likelihood(y, p0))
     if bases is not None and marginal is None:
-        marginal = {"l0": nominal_marginal(y, bases), "profiles": marginal_profiles(y, emulators, bases)}
+        marginal = marginal_evidence(y, emulators, bases)
     l0 = marginal["l0"] if bases is not None else l0_trialwise
     rows = []
     for effect, prof in profiles.items():
@@ -119,7 +114,7 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
         rows.append({
             "effect": effect, "phi": float(phi[best]), "phi_low": low, "phi_high": high,
             "nominal_phi": float(prof["nominal"]), "loglik_gain": float(loglik[best] - l0),
-            "log_bf": log_evidence - l0, "cv_gain": _cv_gain(y, P, emulators.nominal_p(X), k_folds, seed),
+            "log_bf": log_evidence - l0, "cv_gain": _cv_gain(y, P, p0, k_folds, seed),
             "log_bf_trialwise": log_evidence_trialwise - l0_trialwise,
         })
     return pd.DataFrame(rows).sort_values("log_bf", ascending=False, ignore_index=True)
@@ -179,8 +174,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     profiles = profile_matrices(X, emulators) if profiles is None else profiles
     if bases is None and has_error_model(emulators):
         bases = emulators.bases(X)
-    marginal = None if bases is None else {"l0": nominal_marginal(y, bases),
-                                           "profiles": marginal_profiles(y, emulators, bases)}
+    marginal = None if bases is None else marginal_evidence(y, emulators, bases)
     detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles, bases=bases,
                        marginal=marginal)
     candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed, credible=credible, bases=bases,

@@ -16,7 +16,7 @@ from .emulator import NOMINAL, profile_matrices
 from .uncertainty import marginal_log_likelihood
 
 __all__ = ["log_likelihood", "profile_log_likelihoods", "likelihood_profiles", "marginal_profiles",
-           "nominal_marginal", "MARGINAL_POINTS"]
+           "nominal_marginal", "marginal_evidence", "has_error_model", "MARGINAL_POINTS"]
 
 #: φ values per effect at which the marginal likelihood is evaluated (beside the emulated ones).
 MARGINAL_POINTS = 41
@@ -42,6 +42,16 @@ def marginal_profiles(y: np.ndarray, emulators, bases: dict) -> dict:
     return out
 
 
+def has_error_model(emulators) -> bool:
+    """Whether the emulators know their own error (a joint posterior at any points)."""
+    return hasattr(emulators, "bases")
+
+
+def marginal_evidence(y: np.ndarray, emulators, bases: dict) -> dict:
+    """``{"l0": the nominal marginal log-likelihood, "profiles": marginal_profiles(...)}``, computed once a diagnosis."""
+    return {"l0": nominal_marginal(y, bases), "profiles": marginal_profiles(y, emulators, bases)}
+
+
 def nominal_marginal(y: np.ndarray, bases: dict) -> float:
     """The nominal simulator's marginal log-likelihood of the outcomes, its emulator's error integrated."""
     return float(marginal_log_likelihood(y, [bases[(NOMINAL, None)]])[0])
@@ -57,7 +67,7 @@ def likelihood_profiles(measured, emulators):
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
     rows = []
-    if hasattr(emulators, "bases"):
+    if has_error_model(emulators):
         bases = emulators.bases(X)
         l0 = nominal_marginal(y, bases)
         profiles = {e: (phi, ll - l0) for e, (phi, ll) in marginal_profiles(y, emulators, bases).items()}
