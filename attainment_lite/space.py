@@ -20,7 +20,9 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Mapping
 
-__all__ = ["AxisSpec", "X_AXES", "AXES", "FEATURE_AXES", "GAIN_AXES", "DESIGN_SPACE"]
+import numpy as np
+
+__all__ = ["AxisSpec", "X_AXES", "AXES", "FEATURE_AXES", "GAIN_AXES", "DESIGN_SPACE", "unit_scaled"]
 
 
 @dataclass(frozen=True)
@@ -81,4 +83,14 @@ GAIN_AXES: tuple[str, ...] = ("kp", "ki", "kd")
 #: Read-only; pass a modified copy as ``space=`` to the design functions.
 DESIGN_SPACE: Mapping[str, tuple[float, float]] = MappingProxyType(
     {name: spec.design for name, spec in X_AXES.items()})
+
+
+def unit_scaled(X) -> np.ndarray:
+    """x as an array (n, len(AXES)), each axis divided by its design range, so that Kp and Kd weigh alike.
+
+    The one scaling of distances in X used by the nearest-neighbour and kernel estimates
+    outside the performance model (the reason model, the free-form discrepancy).
+    """
+    return np.column_stack([(np.asarray(X[a], float) - DESIGN_SPACE[a][0]) / (DESIGN_SPACE[a][1] - DESIGN_SPACE[a][0])
+                            for a in AXES])
 

@@ -31,8 +31,12 @@ def emulators():
 def test_a_randomly_hidden_effect_is_named_with_its_value_in_the_interval(emulators):
     """The 90 % interval misses the truth one time in ten by design (the bench measures its coverage);
     a test that must pass on every run checks the 99 % interval."""
+    from attainment_lite.discrepancy.reasons import load_reason_model
+
     case = draw_case(np.random.default_rng(SEED), n=N_MEASURED)
-    report = explain(simulate_case(case), emulators, n_boot=1000, seed=0, credible=0.99)
+    measured = simulate_case(case)
+    assert "failure_reason" in measured.columns  # as `attainment-lite diagnose` reads a lab's log: reasons included
+    report = explain(measured, emulators, n_boot=1000, seed=0, credible=0.99, reasons=load_reason_model())
     context = f"ATTAINMENT_HIDDEN_SEED={SEED}: hidden {case.effect} = {case.phi:.4g}; {report['reason']}"
     assert report["verdict"] == "explained" and report["effect"] == case.effect, context
     lo, hi = report["phi_interval"]

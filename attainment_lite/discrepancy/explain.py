@@ -17,24 +17,29 @@ prior's range:
 - its out-of-sample gain is the k-fold held-out log-likelihood over the nominal model
   (φ fitted on the other folds).
 
+When the trials carry their failure reasons and the reason model is given, the reasons
+are outcomes of the likelihood too (:mod:`~attainment_lite.discrepancy.reasons`): φ, its
+interval and the Bayes factors read success and reasons together (stall, slide back and
+slip off sideways separate causes that success cannot). The detection reads success alone.
+
 The verdict (:func:`explain`) names an effect only with a clear margin: strong
 evidence (log Bayes factor ≥ :data:`STRONG_LOG_BF`, i.e. a factor of 20) over the
-nominal simulator *and* over the runner-up, and measured outcomes consistent with
-the extended simulator. Otherwise it says so: ``no_discrepancy`` (detection finds
-none), ``ambiguous`` (the candidates within the margin of the best, with the points
-of X where their predictions differ most: the trials that would separate them), or
-``unexplained`` (a discrepancy that no candidate explains, or that remains after the
-best one is added).
+nominal simulator *and* over the runner-up, more evidence than the explicit "other"
+explanation (the nominal simulator plus a free-form discrepancy δ(x),
+:mod:`~attainment_lite.discrepancy.other`), and measured trials that pass the model
+criticism of the extended simulator (:mod:`~attainment_lite.discrepancy.criticism`: a
+predictive check with φ refitted in every replicate, on success, cells of X and the
+reasons). Otherwise it says so: ``no_discrepancy`` (detection finds none), ``ambiguous``
+(the candidates within the margin of the best, with the points of X where their
+predictions differ most, or the best and ``"other"`` when δ explains the trials as
+well), or ``unexplained`` (a discrepancy that no candidate explains, that δ explains
+by the margin better, or that remains after the best one is added).
 
 What a name means: the catalogued effect that reproduces the measured outcomes. A
 cause outside the catalogue with the same signature in success can be named as that
 effect -- on this simulator a heavier wheel rotor reads as a lower torque limit (the
-slipping side's gain limit depends on their ratio). Telling such causes apart needs
-other evidence than success: when the measured table has the failures' reasons and
-the reason model is given, the reasons criticise the best candidate
-(:mod:`~attainment_lite.discrepancy.reasons`), and a candidate whose reasons disagree
-with the failures is not named (``unexplained``): its stalls and slides do not look
-like the data's.
+slipping side's gain limit depends on their ratio); the reasons, and the check on them,
+catch it only some of the time.
 
 Pairs of effects are fitted at once too (:mod:`~attainment_lite.discrepancy.pairs`); a pair
 is named only with the same margins, over the best single effect among them, and then no
@@ -49,17 +54,19 @@ import pandas as pd
 from ..runs.designs import sobol_design
 from ..space import AXES
 from .detect import detect
-from .emulator import profile_matrices
-from .evidence import (ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, goodness_of_fit, hpd_interval,
-    posterior)
+from .emulator import NOMINAL, profile_matrices
+from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, hpd_interval, posterior
+from .criticism import predictive_check
 from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
+from .other import other_log_evidence
 from .pairs import explain_pair
-from .reasons import has_reasons, reason_check
-from .uncertainty import predictive
+from .reasons import has_reasons, reason_check, reason_codes, reason_profiles
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label",
            "has_error_model"]
 
+#: The name of the explicit "other" explanation (:mod:`~attainment_lite.discrepancy.other`) where verdicts list it.
+OTHER = "other"
 #: Every verdict :func:`explain` returns.
 VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained")
 _CREDIBLE = 0.90
@@ -76,7 +83,7 @@ def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) ->
 
 def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = None, k_folds: int = 5,
                 seed: int = 0, credible: float = _CREDIBLE, bases: dict | None = None,
-                marginal: dict | None = None) -> pd.DataFrame:
+                marginal: dict | None = None, reasons=None) -> pd.DataFrame:
     """Every catalogue effect fitted to the measured outcomes: a row each, best evidence first.
 
     Columns: ``effect``, ``phi`` (φ̂), ``phi_low``/``phi_high`` (the ``credible`` interval, 90 %),
@@ -85,7 +92,11 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
     ``log_bf_trialwise`` (the Bayes factor with p̂ taken as exact, which the pairs compare
     with). For emulators with an error model ℓ integrates it (``bases``: their latent
     posteriors at the measured points, computed when not given; ``marginal``: the marginal
-    profiles, as :func:`~attainment_lite.discrepancy.detect.detect` takes them).
+    profiles, as :func:`~attainment_lite.discrepancy.detect.detect` takes them). With ``reasons``
+    (a :class:`~attainment_lite.discrepancy.reasons.ReasonModel`) and a ``failure_reason`` column,
+    the failures' reasons are outcomes too: their log-likelihood along φ is added to ℓ(φ) (and
+    the nominal one to ℓ₀), so φ̂, its interval and the Bayes factors read success and reasons
+    together; ``cv_gain`` and ``log_bf_trialwise`` stay on success alone.
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
@@ -97,17 +108,24 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
     if bases is not None and marginal is None:
         marginal = marginal_evidence(y, emulators, bases)
     l0 = marginal["l0"] if bases is not None else l0_trialwise
+    grids = {e: (marginal["profiles"][e][0] if bases is not None else prof["phi"]) for e, prof in profiles.items()}
+    with_reasons = reasons is not None and has_reasons(measured)
+    if with_reasons:
+        by_reason = reason_profiles(measured, reasons, grids)
+        l0 = l0 + by_reason["l0"]
     rows = []
     for effect, prof in profiles.items():
         P = prof["p"]
         trialwise = profile_log_likelihoods(y, P)
         log_evidence_trialwise, _ = posterior(prof["phi"], trialwise)
+        phi = grids[effect]
+        loglik = marginal["profiles"][effect][1] if bases is not None else trialwise
+        if with_reasons:
+            loglik = loglik + by_reason["profiles"][effect]
         if bases is not None:
-            phi, loglik = marginal["profiles"][effect]
             log_evidence, _ = posterior(phi, loglik)
             low, high = hpd_interval(phi, loglik, credible)
         else:
-            phi, loglik = prof["phi"], trialwise
             log_evidence, cdf = posterior(phi, loglik)
             low, high = credible_interval(phi, cdf, credible, emulators.grids_[effect])
         best = int(np.argmax(loglik))
@@ -177,25 +195,39 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     marginal = None if bases is None else marginal_evidence(y, emulators, bases)
     detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles, bases=bases,
                        marginal=marginal)
+    with_reasons = reasons is not None and has_reasons(measured)
     candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed, credible=credible, bases=bases,
-                             marginal=marginal)
+                             marginal=marginal, reasons=reasons if with_reasons else None)
     best, second = candidates.iloc[0], candidates.iloc[1]
     report = {"verdict": None, "effect": None, "phi": None, "phi_interval": None,
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
               "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
               "n_trials": int(len(y)), "detection": detection, "reason_check": None, "pair": None,
-              "named": None}
-    if reasons is not None and has_reasons(measured):
+              "named": None, "other_log_bf": None, "check": None}
+    if with_reasons:
         report["reason_check"] = reason_check(measured, reasons, report["candidates"],
                                               n_boot=n_boot, seed=seed + 2, alpha=ALPHA)
     if detection["p_value"] >= ALPHA:
         report.update(verdict="no_discrepancy", reason=(
             f"the measured outcomes are consistent with the nominal simulator (p = {detection['p_value']:.3g})"))
+        report["named"] = named_cause(report)
         return report
-    best_basis = emulators.effect_bases(bases, best.effect, [best.phi])[0] if bases is not None else None
-    p_best = predictive(best_basis) if best_basis is not None else emulators.p_matrix(X, best.effect, [best.phi])[0]
-    fit_after_p = goodness_of_fit(y, p_best, n_boot=n_boot, seed=seed + 1, basis=best_basis)
-    report["fit_after_p"] = fit_after_p
+    check = _check_best(measured, emulators, profiles, bases, best, reasons if with_reasons else None,
+                        n_boot=n_boot, seed=seed + 1)
+    report["check"] = check
+    report["fit_after_p"] = fit_after_p = check["p_value"]
+    if with_reasons:  # the reasons' part of the check, φ refitted per replicate, is the one that decides
+        rc, pv = report["reason_check"], check["p_values"]
+        combined = min(1.0, 2 * min(pv["reason_deviance"], pv["reason_counts"]))
+        rc.update(p_value=pv["reason_deviance"], counts_p_value=pv["reason_counts"], combined_p_value=combined,
+                  agrees=bool(check["p_value"] >= ALPHA or min(pv, key=pv.get).startswith("success")),
+                  refitted=True)
+    if bases is not None:
+        other = other_log_evidence(y, X, bases[(NOMINAL, None)]) - marginal["l0"]
+        report["other_log_bf"] = other
+    else:
+        other = -np.inf
+    worst = min(check["p_values"], key=check["p_values"].get)
     if best.log_bf < STRONG_LOG_BF:
         report.update(verdict="unexplained", reason=(
             f"the simulator is wrong (p = {detection['p_value']:.3g}), but no catalogued effect explains it: "
@@ -206,16 +238,26 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                       separating_points=_separating_points(emulators, close, seed=seed).to_dict("records"),
                       reason=(f"{' and '.join(close['effect'])} explain the measured trials about equally "
                               f"(Bayes factor of the best over the next {bayes_factor_text(best.log_bf - second.log_bf)})"))
+    elif other - best.log_bf >= STRONG_LOG_BF:
+        report.update(verdict="unexplained", reason=(
+            f"the simulator is wrong (p = {detection['p_value']:.3g}), and a free-form discrepancy explains the "
+            f"trials better than any catalogued effect (Bayes factor {bayes_factor_text(other - best.log_bf)} over "
+            f"the best, {best.effect}): a cause outside the catalogue"))
+    elif other > best.log_bf:
+        report.update(verdict="ambiguous", ambiguous_between=[best.effect, OTHER], reason=(
+            f"{best.effect} and a cause outside the catalogue (a free-form discrepancy) explain the measured trials "
+            f"about equally (Bayes factor of the free-form one over {best.effect} "
+            f"{bayes_factor_text(other - best.log_bf)})"))
+    elif fit_after_p < ALPHA and worst.startswith("reason"):
+        report.update(verdict="unexplained", reason=(
+            f"{best.effect} = {best.phi:.3g} fits best, but the failures' reasons disagree with it (check with φ "
+            f"refitted in every replicate, p = {fit_after_p:.3g}): a cause outside the catalogue whose successes "
+            "look like this effect's, or more than one"))
     elif fit_after_p < ALPHA:
         report.update(verdict="unexplained", reason=(
             f"{best.effect} = {best.phi:.3g} fits best, but the measured outcomes still disagree with the "
-            f"simulator extended by it (p = {fit_after_p:.3g}): a cause outside the catalogue, or more than one"))
-    elif report["reason_check"] is not None and not report["reason_check"]["agrees"]:
-        rc = report["reason_check"]
-        report.update(verdict="unexplained", reason=(
-            f"{best.effect} = {best.phi:.3g} reproduces the successes, but the failures' reasons disagree with it "
-            f"(reason check p = {rc['combined_p_value']:.3g}): a cause outside the catalogue whose successes "
-            "look like this effect's, or more than one"))
+            f"simulator extended by it (check with φ refitted in every replicate, p = {fit_after_p:.3g}): a cause "
+            "outside the catalogue, or more than one"))
     else:
         report.update(verdict="explained", effect=best.effect, phi=float(best.phi),
                       phi_interval=[float(best.phi_low), float(best.phi_high)], reason=(
@@ -236,6 +278,19 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
     report["named"] = named_cause(report)
     return report
+
+
+def _check_best(measured, emulators, profiles, bases, best, reasons, *, n_boot, seed) -> dict:
+    """:func:`~attainment_lite.discrepancy.criticism.predictive_check` of the best candidate at its φ̂."""
+    X = measured[list(AXES)]
+    prof = profiles[best.effect]
+    j = int(np.argmin(np.abs(prof["phi"] - best.phi)))
+    basis = emulators.effect_bases(bases, best.effect, [best.phi])[0] if bases is not None else None
+    kwargs = {}
+    if reasons is not None:
+        kwargs = {"reasons": reasons.profile(X, best.effect, prof["phi"]), "codes": reason_codes(measured)}
+    return predictive_check(measured["success"].to_numpy(bool), X, prof["p"], j, basis, phi=prof["phi"],
+                            n_boot=n_boot, seed=seed, **kwargs)
 
 
 def named_cause(report: dict):

@@ -8,7 +8,7 @@ fitted on success, and tested under the best one.
 
 The model: for each emulator run (the nominal one, and each effect at each grid value),
 a k-nearest-neighbour estimate over the run's *failing* trials in scaled x (each axis over
-its design range, :data:`attainment_lite.space.DESIGN_SPACE`), shrunk towards the run's
+its design range, :func:`attainment_lite.space.unit_scaled`), shrunk towards the run's
 overall reason frequencies (themselves smoothed, so no reason has probability 0); between
 grid values of φ the two neighbouring runs' probabilities are mixed linearly in φ, and the
 nominal value of φ is the nominal run. It is fitted once per process
@@ -24,13 +24,13 @@ import pandas as pd
 
 from ..runs.datasets import fit_once
 from ..sim.effects import EFFECTS, nominal_value
-from ..space import AXES, DESIGN_SPACE
+from ..space import AXES, unit_scaled
 from ..trials_table import FAILURE_REASONS
 from ..validation import check_positive_int, check_probability, check_seed
 from .emulator import NOMINAL
 
 __all__ = ["REASONS", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
-           "reason_check"]
+           "reason_profiles", "reason_codes", "reason_check"]
 
 #: The failure reasons, in the order of the model's probability columns ("none" is a success).
 REASONS: tuple[str, ...] = tuple(r for r in FAILURE_REASONS if r != "none")
@@ -39,12 +39,6 @@ REASONS: tuple[str, ...] = tuple(r for r in FAILURE_REASONS if r != "none")
 _K = 15          # neighbours: about a tenth of a run's failures on one surface
 _STRENGTH = 2.0  # pseudo-trials of the run's overall frequencies added to the k neighbours
 _FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies (none is impossible)
-
-
-def _scaled(X: pd.DataFrame) -> np.ndarray:
-    """x with each axis divided by its design range (so that Kp and Kd weigh alike)."""
-    return np.column_stack([(X[a].to_numpy(float) - DESIGN_SPACE[a][0]) / (DESIGN_SPACE[a][1] - DESIGN_SPACE[a][0])
-                            for a in AXES])
 
 
 class _RunEstimate:
@@ -106,7 +100,7 @@ class ReasonModel:
             raise ValueError(f"emulator runs: column 'failure_reason' holds {unknown} on failed trials; "
                              f"expected one of {REASONS}")
         codes = reasons.map({r: i for i, r in enumerate(REASONS)}).to_numpy(int)
-        Xs = _scaled(fail)
+        Xs = unit_scaled(fail)
         estimate = lambda mask: _RunEstimate(Xs[mask], codes[mask], self.k, self.strength, self.floor)  # noqa: E731
         if not (runs["effect"] == NOMINAL).any():
             raise ValueError("emulator runs have no nominal run (effect == 'nominal')")
@@ -128,7 +122,7 @@ class ReasonModel:
 
     def proba(self, X: pd.DataFrame, effect: str = NOMINAL, phi: float | None = None) -> np.ndarray:
         """P(reason | failure, x_i, effect, φ) as an array (n, len(REASONS)); ``effect="nominal"`` needs no φ."""
-        Xs = _scaled(X)
+        Xs = unit_scaled(X)
         if effect == NOMINAL:
             return self.runs_[(NOMINAL, None)].proba(Xs)
         if effect not in self.grids_:
@@ -140,6 +134,24 @@ class ReasonModel:
         w = (phi - grid[j]) / (grid[j + 1] - grid[j])
         low = self._run(effect, float(grid[j])).proba(Xs)
         return low if w == 0 else (1 - w) * low + w * self._run(effect, float(grid[j + 1])).proba(Xs)
+
+    def profile(self, X: pd.DataFrame, effect: str, phis) -> np.ndarray:
+        """P(reason | failure, x_i, effect, φ_j) for many φ at once: an array (J, n, len(REASONS)).
+
+        The same numbers as :meth:`proba` at each φ, with each emulated run's estimate computed once.
+        """
+        phis = np.asarray(phis, float)
+        if effect not in self.grids_:
+            raise ValueError(f"effect must be one of {list(self.grids_)}; got {effect!r}")
+        grid = self.grids_[effect]
+        if not (np.all(np.isfinite(phis)) and phis.min(initial=grid[0]) >= grid[0] and phis.max(initial=grid[0]) <= grid[-1]):
+            raise ValueError(f"{effect}: every φ must lie in the runs' range [{grid[0]:g}, {grid[-1]:g}]; "
+                             f"got {phis.min():g} to {phis.max():g}")
+        Xs = unit_scaled(X)
+        at_grid = np.stack([self._run(effect, float(v)).proba(Xs) for v in grid])
+        j = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
+        w = ((phis - grid[j]) / (grid[j + 1] - grid[j]))[:, None, None]
+        return (1 - w) * at_grid[j] + w * at_grid[j + 1]
 
 
 
@@ -180,8 +192,30 @@ def _failures(measured: pd.DataFrame) -> tuple[pd.DataFrame, np.ndarray]:
     return measured.loc[~success, list(AXES)], codes
 
 
+def reason_codes(measured: pd.DataFrame) -> np.ndarray:
+    """Each row's failure reason as its index in :data:`REASONS`, −1 for a success (the rows checked as for the evidence)."""
+    _, codes = _failures(measured)
+    out = np.full(len(measured), -1, dtype=int)
+    out[~measured["success"].to_numpy(bool)] = codes
+    return out
+
+
 def _loglik(P: np.ndarray, codes: np.ndarray) -> float:
     return float(np.log(P[np.arange(len(codes)), codes]).sum())
+
+
+def reason_profiles(measured: pd.DataFrame, model: ReasonModel, phis_by_effect: Mapping) -> dict:
+    """The failures' reason log-likelihood along each effect's φ grid, for the evidence.
+
+    Returns ``{"l0": the nominal simulator's, "profiles": {effect: ℓ_r(φ_j) as an array}}`` for
+    ``phis_by_effect`` ``{effect: φ grid}``; successes contribute nothing.
+    """
+    X, codes = _failures(measured)
+    if not len(codes):
+        return {"l0": 0.0, "profiles": {e: np.zeros(len(p)) for e, p in phis_by_effect.items()}}
+    rows = np.arange(len(codes))
+    out = {e: np.log(model.profile(X, e, phis)[:, rows, codes]).sum(axis=1) for e, phis in phis_by_effect.items()}
+    return {"l0": _loglik(model.proba(X), codes), "profiles": out}
 
 
 def reason_log_likelihood(measured: pd.DataFrame, model: ReasonModel, effect: str = NOMINAL,

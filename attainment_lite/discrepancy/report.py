@@ -10,7 +10,13 @@ interval, Bayes factor and held-out gain beside them), ``gain`` and ``n_trials``
 ``log_loss_gain_interval`` (nats per held-out trial, extended over nominal) and
 ``models`` (each model's held-out log-loss and Brier score with intervals).
 ``reason_check`` is null unless the measured table has failure reasons; then it is
-:func:`~attainment_lite.discrepancy.reasons.reason_check`'s result. ``pair`` is null unless
+:func:`~attainment_lite.discrepancy.reasons.reason_check`'s result (its p-values those of
+the predictive check, φ refitted per replicate, when a discrepancy was detected).
+``check`` is null unless a discrepancy was detected; then it is the best candidate's
+:func:`~attainment_lite.discrepancy.criticism.predictive_check` (``statistics``,
+``p_values``, ``p_value``). ``other_log_bf`` is the log Bayes factor of the explicit
+"other" explanation (:mod:`~attainment_lite.discrepancy.other`) over nominal, null when not
+computed. ``pair`` is null unless
 no single effect explained the trials; then it is the best pair of effects fitted at once
 (:func:`~attainment_lite.discrepancy.pairs.explain_pair`, without its table of every pair).
 """
@@ -51,7 +57,7 @@ def report_json(report: dict) -> str:
     detection = report.get("detection") or {}
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
-                                      "n_trials", "reason_check", "named")}
+                                      "n_trials", "reason_check", "named", "other_log_bf", "check")}
     pair = report.get("pair")
     out["pair"] = None if pair is None else {k: v for k, v in pair.items() if k != "pairs"}
     out["gain"] = gain_summary(report.get("gain"))
@@ -76,6 +82,14 @@ def report_text(report: dict) -> str:
         lines.append(f"  {c['effect']:<16} φ̂ = {c['phi']:.3g} ({c['phi_low']:.3g}–{c['phi_high']:.3g}; nominal "
                      f"{c['nominal_phi']:.3g}); log-likelihood gain {c['loglik_gain']:.1f} nats, "
                      f"log Bayes factor {c['log_bf']:.1f}, held-out gain {c['cv_gain']:.1f} nats")
+    if report.get("other_log_bf") is not None:
+        lines.append(f"  {'other':<16} a free-form discrepancy δ(x) on the nominal simulator; "
+                     f"log Bayes factor {report['other_log_bf']:.1f}")
+    check = report.get("check")
+    if check is not None:
+        pv = ", ".join(f"{k.replace('_', ' ')} {v:.3g}" for k, v in check["p_values"].items())
+        lines.append(f"check of {report['candidates'][0]['effect']} with φ refitted in every replicate: "
+                     f"p = {check['p_value']:.3g} ({pv})")
     rc = report.get("reason_check")
     if rc is not None:
         lines.append(f"failure reasons ({rc['n_failures']} failures) "
