@@ -108,7 +108,8 @@ def _first_part(emulators) -> dict:
             row.update(gain=g["log_loss_gain"], gain_low=g["log_loss_gain_interval"][0],
                        winner=str(scores.idxmin()),
                        beats_correction=bool(scores["extended"] < scores["correction"]),
-                       beats_measured_only=bool(scores["extended"] < scores["measured_only"]))
+                       beats_measured_only=bool(scores["extended"] < scores["measured_only"]),
+                       ko_beats_both=bool(scores["extended_correction"] < min(scores["extended"], scores["correction"])))
         rows.append(row)
     sobol = load_dataset("sweep2000")
     sobol_sets = [sobol.iloc[i * 150:(i + 1) * 150] for i in range(3 if QUICK else len(sobol) // 150)]
@@ -143,6 +144,8 @@ def _gain_figures(named: list[dict]) -> dict:
         "beats_correction_rate": rate("beats_correction"),
         "beats_measured_only_rate": rate("beats_measured_only"),
         "gain_models_win_share": {m: c / len(named) for m, c in sorted(wins.items())},
+        # the full Kennedy–O'Hagan model (extension + δ) against both the extension and the correction
+        "extended_correction_beats_both_rate": rate("ko_beats_both"),
     }
 
 
@@ -188,6 +191,8 @@ def _off_catalogue(emulators) -> dict:
         rows.append({"cause": cause, "verdict": verdict_label(_diagnose(measured, emulators))})
     wrong = [r for r in rows if r["verdict"] not in SAFE]
     return {"off_catalogue_wrong_name_rate": len(wrong) / len(rows), "n_off_catalogue": len(rows),
+            # reported, no target: a cause off the catalogue seen as a discrepancy at all
+            "off_catalogue_detected_rate": sum(r["verdict"] != "no_discrepancy" for r in rows) / len(rows),
             "off_catalogue": dict(sorted(Counter(f"{r['cause']} -> {r['verdict']}" for r in rows).items()))}
 
 
