@@ -5,6 +5,8 @@
                           [--n-jobs 2 | --scheduler tcp://host:8786]
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
     attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--design-n 256]
+    attainment-lite next-trials measured.csv --k 4 [--angles 5,10,15,20,25] [--same-ice] --out next.csv
+    attainment-lite next-trials --start --k 8 --out first.csv
     attainment-lite fix --ice 1 --angle 13.5 --kp 0.05 --ki 1e-6 --kd 0 [--counterfactual angle_deg] [--verify 20]
     attainment-lite predict --image photo.png --kp 0.5 --ki 1e-5 --kd 0 [--ice threshold|probability]
                             [--method ridge|line] [--samples 64] [--json out.json]
@@ -130,6 +132,70 @@ def _diagnose(args) -> int:
 
         atomic_write_text(args.json, report_json(report))
     return 0
+
+
+def _parse_angles(text: str | None):
+    if text is None:
+        return None
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--angles must be comma-separated degrees such as 5,10,15; got {text!r}") from None
+
+
+def _next_trials(args) -> int:
+    from .discrepancy.design import LabConstraints, next_trials, start_trials
+    from .runs.measured import check_measured_path, load_measured
+    from .validation import check_positive_int, check_seed
+
+    out = check_measured_path(args.out, "--out")
+    k = check_positive_int(args.k, "--k")
+    seed = check_seed(args.seed, "--seed")
+    if (args.measured is None) == (not args.start):
+        raise ValueError("give a measured file, or --start for a first batch with nothing measured (not both)")
+    gains = {}
+    for axis in ("kp", "ki", "kd"):
+        limits = getattr(args, f"{axis}_limits")
+        if limits is not None:
+            try:
+                gains[axis] = tuple(float(v) for v in limits.split(","))
+            except ValueError:
+                raise ValueError(f"--{axis}-limits must be LOW,HIGH; got {limits!r}") from None
+    constraints = LabConstraints(angles=_parse_angles(args.angles), same_ice=args.same_ice, gains=gains)
+    if args.start:
+        table = start_trials(k, constraints=constraints, seed=seed)
+        print(f"{len(table)} space-filling trials to start with (nothing measured yet)")
+    else:
+        from .discrepancy.emulator import load_emulators
+        from .discrepancy.reasons import has_reasons, load_reason_model
+
+        measured = load_measured(args.measured, min_trials=1, both_outcomes=False)
+        emulators = load_emulators()
+        reasons = load_reason_model() if has_reasons(measured) else None
+        print(f"choosing {k} trials among {args.pool} candidates ...", file=sys.stderr)
+        table = next_trials(measured, emulators, k, constraints=constraints, reasons=reasons, seed=seed,
+                            pool_n=check_positive_int(args.pool, "--pool"), progress=True)
+        probs = ", ".join(f"{c} {p:.2f}" for c, p in sorted(table.attrs["cause_probabilities"].items(),
+                                                            key=lambda kv: -kv[1]))
+        print(f"after {len(measured)} measured trials, P(cause): {probs}")
+        print(f"expected information of the batch about the cause: {table.attrs['information']:.3f} nats "
+              f"({table.attrs['information_success_only']:.3f} from success alone)")
+        print(table.attrs["separating"])
+    setups = table["setup"].nunique()
+    print(f"{len(table)} trial{'s' if len(table) != 1 else ''} on {setups} set-up{'s' if setups != 1 else ''} -> {out}")
+    _save_plan(table, out)
+    return 0
+
+
+def _save_plan(table, out) -> None:
+    """The next trials as a file a lab fills in: x, set-up, expected information (no outcome columns yet)."""
+    from .atomic import atomic_write, atomic_write_text
+
+    if out.suffix.lower() == ".csv":
+        atomic_write_text(out, table.to_csv(index_label="trial"))
+    else:
+        with atomic_write(out, "wb") as f:
+            table.to_parquet(f)
 
 
 def _fix(args) -> int:
@@ -282,6 +348,19 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--design-n", type=int, default=256, help="trials re-simulated by the extended simulator")
     g.add_argument("--n-jobs", type=int, default=2, help="local worker processes of the re-simulation")
     g.set_defaults(func=_diagnose)
+
+    nt = sub.add_parser("next-trials", help="the next physical trials that best tell the causes apart")
+    nt.add_argument("measured", nargs="?", default=None, help="measured trials so far (.csv, .parquet)")
+    nt.add_argument("--start", action="store_true", help="nothing measured yet: a space-filling first batch")
+    nt.add_argument("--k", type=int, default=4, help="trials in the batch")
+    nt.add_argument("--angles", default=None, help="the ramp's settings, degrees, e.g. 5,10,15,20,25")
+    nt.add_argument("--same-ice", action="store_true", help="every trial of the batch on one ice set-up")
+    for gain in ("kp", "ki", "kd"):
+        nt.add_argument(f"--{gain}-limits", default=None, metavar="LOW,HIGH", help=f"limits of {gain}")
+    nt.add_argument("--pool", type=int, default=256, help="candidate points the batch is chosen from")
+    nt.add_argument("--seed", type=int, default=0)
+    nt.add_argument("--out", required=True, help="file of the next trials to write (.csv, .parquet)")
+    nt.set_defaults(func=_next_trials)
 
     f = sub.add_parser("fix", help="the smallest change of x that the model predicts into the attainment region")
     f.add_argument("--ice", type=float, required=True, help="0 or 1 (a reading in between needs --ice-midpoint)")

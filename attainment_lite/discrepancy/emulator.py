@@ -142,6 +142,19 @@ class EffectEmulators:
             out[key] = error_basis(mu, cov, scale=self.error_scale_)
         return out
 
+    def marginal_bases(self, X, effects=None) -> dict:
+        """As :meth:`bases` with each point's variance only (no shared directions): for predictive marginals.
+
+        Much cheaper than the joint posterior at many points (no n × n covariance), and
+        enough wherever points are scored one at a time (the design's candidate pool).
+        """
+        keys = [k for k in self.models_ if effects is None or k[0] == NOMINAL or k[0] in effects]
+        out = {}
+        for key in keys:
+            mu, var = self.models_[key].latent(X)
+            out[key] = ErrorBasis(mu, np.zeros((len(mu), 0)), self.error_scale_ * np.asarray(var, float))
+        return out
+
     def effect_bases(self, bases: dict, effect: str, phis) -> list[ErrorBasis]:
         """The latent at each φ of ``phis``: the blend of the two emulated neighbours' bases."""
         phis = np.asarray(phis, dtype=float)

@@ -43,7 +43,7 @@ MIN_MEASURED_TRIALS = 20
 
 
 def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS,
-                      source: str = "measured table") -> pd.DataFrame:
+                      source: str = "measured table", both_outcomes: bool = True) -> pd.DataFrame:
     """Check a measured table and return it typed (see the module docstring for the rules).
 
     Parameters
@@ -54,6 +54,8 @@ def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS
         Fewest trials accepted (the method that reads them may need more).
     source : str
         How errors name the table (a file name).
+    both_outcomes : bool, default True
+        Refuse a table of successes only or failures only (a diagnosis needs both).
 
     Returns
     -------
@@ -82,7 +84,7 @@ def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS
         raise ValueError(f"{source}: {exc}") from None
     _warn_copied_rows(table, source)
     successes = int(table["success"].sum())
-    if successes in (0, len(table)):
+    if both_outcomes and successes in (0, len(table)):
         only = "successes" if successes else "failures"
         raise ValueError(f"{source} holds {only} only ({len(table)} trials); comparing it with the simulator "
                          "needs both outcomes")
@@ -109,15 +111,17 @@ def _warn_copied_rows(table: pd.DataFrame, source: str) -> None:
                       "copies count the same evidence twice", CopiedRowsWarning, stacklevel=3)
 
 
-def load_measured(path: str | os.PathLike, *, min_trials: int = MIN_MEASURED_TRIALS) -> pd.DataFrame:
+def load_measured(path: str | os.PathLike, *, min_trials: int = MIN_MEASURED_TRIALS,
+                  both_outcomes: bool = True) -> pd.DataFrame:
     """Read a measured-trials file (``.csv``, ``.parquet`` or ``.pq``) and check it.
 
     The file's own trial ids are kept (they are not the simulator's hashes); see
-    :func:`validate_measured` for what is checked.
+    :func:`validate_measured` for what is checked (``both_outcomes=False``: a table of one
+    outcome only is legal, as for choosing the next trials after a first batch that all failed).
     """
     path = Path(path)
     raw = read_table(path)
-    return validate_measured(raw, min_trials=min_trials, source=path.name)
+    return validate_measured(raw, min_trials=min_trials, source=path.name, both_outcomes=both_outcomes)
 
 
 def parse_effects(text: str) -> dict[str, float]:

@@ -1,0 +1,140 @@
+"""Which trials next: the information of a batch, the lab's constraints, the closed loop, the command.
+
+The information is checked on hand-made hypotheses first (no emulators): a point where the
+causes predict the same outcome tells nothing, one where they differ tells up to the
+cause's entropy, and a batch does not repeat a question already answered. Then on the
+committed emulators: a batch respects the lab's settings, and a closed loop against a twin
+with a strong hidden effect names it within a few batches.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from attainment_lite.cli import main
+from attainment_lite.discrepancy.design import (CausePosterior, LabConstraints, batch_information, candidate_pool,
+    closed_loop, next_trials, should_stop, start_trials)
+from attainment_lite.space import AXES, DESIGN_SPACE
+
+SEED = 19
+
+
+def _two_causes(p_a, p_b):
+    """Two equally likely causes (one φ each) and their success probabilities at each candidate."""
+    O = np.array([[[p, 1 - p] for p in p_a], [[p, 1 - p] for p in p_b]], dtype=float)
+    return O, CausePosterior(["a", "b"], np.array([np.nan, np.nan]), np.log([0.5, 0.5]))
+
+
+def _binary_information(p_a, p_b):
+    """H(p̄) − ½ H(p_a) − ½ H(p_b): the mutual information of one binary outcome and two equally likely causes."""
+    H = lambda p: -(p * np.log(p) + (1 - p) * np.log1p(-p))  # noqa: E731
+    return H((p_a + p_b) / 2) - (H(p_a) + H(p_b)) / 2
+
+
+def test_a_point_where_the_causes_agree_tells_nothing_and_one_where_they_differ_tells_up_to_a_bit():
+    O, posterior = _two_causes([0.5, 0.5, 0.99, 0.7], [0.5, 0.01, 0.01, 0.6])
+    info = batch_information(O, posterior, [], n_samples=4000, seed=SEED)
+    exact = _binary_information(np.array([0.5, 0.5, 0.99, 0.7]), np.array([0.5, 0.01, 0.01, 0.6]))
+    np.testing.assert_allclose(info, exact, atol=0.03)      # the Monte Carlo estimate of the closed form
+    assert abs(info[0]) < 0.02                              # same prediction: nothing to learn
+    assert info.max() <= np.log(2) + 0.02                   # never more than the cause's entropy
+    assert int(np.argmax(info)) == 2
+
+
+def test_a_batch_does_not_repeat_a_question_already_answered():
+    # point 0 separates the causes almost surely; point 1 the same question again; point 2 half as well
+    O, posterior = _two_causes([0.999, 0.999, 0.8], [0.001, 0.001, 0.2])
+    alone = batch_information(O, posterior, [], n_samples=4000, seed=SEED)
+    after_first = batch_information(O, posterior, [0], n_samples=4000, seed=SEED)
+    np.testing.assert_allclose(alone, _binary_information(O[0, :, 0], O[1, :, 0]), atol=0.03)  # point 2 alone: 0.19
+    assert np.all(after_first - alone[0] < 0.02)                             # after point 0, nothing is left
+    assert np.all(after_first <= np.log(2) + 0.02)
+
+
+def test_within_a_cause_phi_is_integrated_not_mistaken_for_another_cause():
+    # cause a at two φ that predict 0.9 and 0.1; cause b predicts 0.5: p̄ is 0.5 under both causes
+    O = np.array([[[0.9, 0.1]], [[0.1, 0.9]], [[0.5, 0.5]]])
+    posterior = CausePosterior(["a", "a", "b"], np.array([1.0, 2.0, np.nan]), np.log([0.25, 0.25, 0.5]))
+    info = batch_information(O, posterior, [], n_samples=8000, seed=SEED)
+    assert abs(info[0]) < 0.02
+
+
+def test_the_pool_keeps_the_labs_ramp_settings_and_gain_limits():
+    c = LabConstraints(angles=(5, 10, 15), gains={"kp": (0.2, 0.8)})
+    pool = candidate_pool(c, n=100, seed=SEED)
+    assert len(pool) == 100 and list(pool.columns) == list(AXES)
+    assert set(pool["angle_deg"]) <= {5.0, 10.0, 15.0} and len(set(pool["angle_deg"])) == 3
+    assert pool["kp"].between(0.2, 0.8).all() and set(pool["ice"]) == {0, 1}
+    assert pool["kd"].between(*DESIGN_SPACE["kd"]).all()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"angles": (5, 45)}, "angles: expected ramp settings in"),
+    ({"angles": ()}, "angles: expected ramp settings in"),
+    ({"gains": {"kp": (0.8, 0.2)}}, r"gains\['kp'\]: expected low < high"),
+    ({"gains": {"speed": (0, 1)}}, "gains: limits are for 'kp', 'ki' or 'kd'"),
+    ({"gains": {"kd": "x"}}, r"gains\['kd'\]: expected \(low, high\)"),
+])
+def test_bad_lab_constraints_are_refused_naming_the_field(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        LabConstraints(**kwargs)
+
+
+def test_the_stopping_rule_stops_on_a_name_the_budget_or_too_little_to_learn():
+    named, unnamed = {"named": "payload"}, {"named": None}
+    assert should_stop(named, 1.0, 10, budget=100) == "named"
+    assert should_stop(unnamed, 1.0, 100, budget=100) == "budget"
+    assert should_stop(unnamed, 1e-4, 10, budget=100, min_information=1e-3) == "no_information"
+    assert should_stop(unnamed, 1e-4, 10, budget=100, leading_cause="nominal") == "no_information"
+    assert should_stop(unnamed, 1e-4, 10, budget=100, leading_cause="payload") is None  # the diagnosis asks more
+    assert should_stop(unnamed, 0.1, 10, budget=100) is None
+
+
+@pytest.fixture(scope="module")
+def emulators():
+    from attainment_lite.discrepancy import load_emulators
+
+    return load_emulators()
+
+
+def test_a_batch_on_the_emulators_keeps_one_ice_set_up_and_the_ramp_settings(emulators):
+    c = LabConstraints(angles=(5, 10, 15, 20, 25), same_ice=True)
+    table = next_trials(None, emulators, 3, constraints=c, seed=SEED, pool_n=64)
+    assert len(table) == 3 and table["ice"].nunique() == 1
+    assert set(table["angle_deg"]) <= {5.0, 10.0, 15.0, 20.0, 25.0}
+    assert (table["expected_information"] > 0).all() and table.attrs["information"] > 0
+    assert table.attrs["information"] <= np.log(7) + 0.05  # seven causes, equally likely before any trial
+    assert set(table.attrs["cause_probabilities"]) == {"nominal", "ice_friction", "torque_limit", "payload",
+                                                       "control_latency", "angle_bias", "other"}
+
+
+def test_the_closed_loop_names_a_strong_hidden_effect_within_a_few_batches(emulators):
+    from attainment_lite.discrepancy import load_reason_model
+
+    result = closed_loop({"payload": 35.0}, emulators, k=4, budget=40, reasons=load_reason_model(),
+                         seed=SEED, n_boot=200)
+    history = result["history"]
+    assert result["stopped"] == "named" and result["report"]["named"] == "payload", history
+    assert history["n_trials"].iloc[-1] <= 40 and history["n_trials"].is_monotonic_increasing
+    assert np.allclose(history.filter(like="p_").sum(axis=1), 1.0)
+
+
+def test_next_trials_from_the_command_line_writes_a_plan_and_refuses_bad_input(tmp_path, capsys):
+    out = tmp_path / "first.csv"
+    assert main(["next-trials", "--start", "--k", "5", "--angles", "5,10,15", "--out", str(out)]) == 0
+    plan = pd.read_csv(out)
+    assert len(plan) == 5 and set(plan["angle_deg"]) <= {5.0, 10.0, 15.0} and "setup" in plan.columns
+    assert "5 trials on" in capsys.readouterr().out
+    assert main(["next-trials", "--k", "4", "--out", str(out)]) == 2
+    assert "give a measured file, or --start" in capsys.readouterr().err
+    assert main(["next-trials", "--start", "--angles", "5;10", "--out", str(out)]) == 2
+    assert "--angles must be comma-separated" in capsys.readouterr().err
+    assert main(["next-trials", "--start", "--out", str(tmp_path / "plan.txt")]) == 2
+
+
+def test_start_trials_are_space_filling_and_share_the_ice_when_asked():
+    table = start_trials(8, constraints=LabConstraints(same_ice=True), seed=SEED)
+    assert len(table) == 8 and table["ice"].nunique() == 1
+    assert table["angle_deg"].max() - table["angle_deg"].min() > 15  # spread over the ramp's range
