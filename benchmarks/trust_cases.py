@@ -59,7 +59,7 @@ LAB_FIXED = {"ki": 1e-5, "kd": 0.0}
 LAB_REPEATS = 2
 
 
-def _measured(trials: pd.DataFrame) -> pd.DataFrame:
+def as_measured(trials: pd.DataFrame) -> pd.DataFrame:
     table = trials[[*AXES, "success", "failure_reason", "time_s"]].copy()
     table["failure_reason"] = table["failure_reason"].astype(str)
     table.insert(0, "trial_id", [f"m{i:05d}" for i in range(len(table))])
@@ -72,7 +72,7 @@ def _run(name: str, design: pd.DataFrame, runner=None) -> pd.DataFrame:
 
 def nominal_pool() -> pd.DataFrame:
     """:data:`POOL_N` fresh nominal trials at independent uniform points (cached)."""
-    return _measured(_run("nominal_pool", random_design(POOL_N, seed=TRUST_SEED)))
+    return as_measured(_run("nominal_pool", random_design(POOL_N, seed=TRUST_SEED)))
 
 
 def false_alarm_sets(pool: pd.DataFrame) -> dict[int, list[pd.DataFrame]]:
@@ -96,7 +96,7 @@ def catalogue_cases(n: int) -> list[tuple[HiddenCase, pd.DataFrame]]:
     for i in range(N_CATALOGUE[n]):
         case = draw_case(rng, n=n)
         design = _sobol(case)
-        out.append((case, _measured(_run(f"catalogue_n{n}_{i:02d}", design, Twin(case.effects())))))
+        out.append((case, as_measured(_run(f"catalogue_n{n}_{i:02d}", design, Twin(case.effects())))))
     return out
 
 
@@ -111,7 +111,7 @@ def off_catalogue_cases(n: int = 150) -> list[tuple[str, pd.DataFrame]]:
         twin = Twin(world=WorldConfig(**change.get("world", {})), config=TrialConfig(**change.get("trial", {})))
         for i in range(N_OFF_CATALOGUE_EACH):
             case = HiddenCase(None, None, n, int(np.random.default_rng([TRUST_SEED, 7, c, i]).integers(2**31 - 1)))
-            out.append((cause, _measured(_run(f"off_{c}_{i}", _sobol(case), twin))))
+            out.append((cause, as_measured(_run(f"off_{c}_{i}", _sobol(case), twin))))
     return out
 
 
@@ -122,7 +122,7 @@ def lab_cases() -> list[tuple[HiddenCase, pd.DataFrame]]:
     for i in range(2 * N_LAB):
         case = draw_case(rng, n=60, nominal=i >= N_LAB)
         design = grid_design(LAB_AXES, seed=case.seed, fixed=LAB_FIXED, n_repeats=LAB_REPEATS)
-        out.append((case, _measured(_run(f"lab_{i:02d}", design, Twin(case.effects())))))
+        out.append((case, as_measured(_run(f"lab_{i:02d}", design, Twin(case.effects())))))
     return out
 
 

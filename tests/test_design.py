@@ -113,7 +113,9 @@ def test_a_batch_on_the_emulators_keeps_one_ice_set_up_and_the_ramp_settings(emu
 def test_the_closed_loop_names_a_strong_hidden_effect_within_a_few_batches(emulators):
     from attainment_lite.discrepancy import load_reason_model
 
-    result = closed_loop({"payload": 35.0}, emulators, k=4, budget=40, reasons=load_reason_model(),
+    from attainment_lite.sim.effects import Twin
+
+    result = closed_loop(Twin({"payload": 35.0}), emulators, k=4, budget=40, reasons=load_reason_model(),
                          seed=SEED, n_boot=200)
     history = result["history"]
     assert result["stopped"] == "named" and result["report"]["named"] == "payload", history

@@ -29,6 +29,7 @@ the stopping rule (:func:`should_stop`) holds.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,9 +39,8 @@ from scipy.stats import qmc
 from tqdm import tqdm
 
 from ..runs.designs import points_design
-from ..runs.measured import validate_measured
+from ..runs.measured import CopiedRowsWarning, validate_measured
 from ..runs.sweep import run_sweep
-from ..sim.effects import Twin
 from ..space import AXES, DESIGN_SPACE
 from ..validation import check_positive_int, check_seed
 from .emulator import NOMINAL
@@ -51,7 +51,8 @@ from .other import AMPLITUDES, other_log_evidence
 from .reasons import has_reasons, reason_codes
 from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 
-__all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "batch_information",
+__all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
+           "batch_information",
            "next_trials", "start_trials", "should_stop", "closed_loop", "PHI_POINTS",
            "POOL_N", "N_SAMPLES", "START_N"]
 
@@ -211,7 +212,7 @@ def candidate_pool(constraints: LabConstraints = LabConstraints(), *, n: int = P
     return pool
 
 
-def _outcome_probabilities(pool, emulators, posterior: CausePosterior, reasons) -> np.ndarray:
+def outcome_probabilities(pool, emulators, posterior: CausePosterior, reasons) -> np.ndarray:
     """(H, n_pool, C): each hypothesis's law of a trial's outcome (success, then each failure reason)."""
     bases = _bases(emulators, pool, posterior.causes, posterior.phis, joint=False)
     p = np.stack([predictive(b) for b in bases])
@@ -229,7 +230,7 @@ def batch_information(O: np.ndarray, posterior: CausePosterior, chosen: list[int
                       seed: int = 0) -> np.ndarray:
     """I(y_{chosen ∪ {x}}; cause) for every candidate x of the pool: an array (n_pool,) in nats.
 
-    ``O`` is :func:`_outcome_probabilities`'s (H, n_pool, C). Monte Carlo: hypotheses drawn
+    ``O`` is :func:`outcome_probabilities`'s (H, n_pool, C). Monte Carlo: hypotheses drawn
     from the posterior, outcomes from them, the same random numbers for every candidate.
     """
     rng = np.random.default_rng(seed)
@@ -289,7 +290,7 @@ def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constra
     k, seed = check_positive_int(k, "k"), check_seed(seed)
     posterior = cause_posterior(measured, emulators, reasons=reasons)
     pool = candidate_pool(constraints, n=pool_n, seed=seed)
-    O = _outcome_probabilities(pool, emulators, posterior, reasons)
+    O = outcome_probabilities(pool, emulators, posterior, reasons)
     if constraints.same_ice:
         options = []
         for ice in (0, 1):
@@ -357,48 +358,58 @@ def should_stop(report: dict | None, next_information: float | None, n_trials: i
     return None
 
 
-def closed_loop(effects: dict, emulators, *, k: int = 4, budget: int = 150, start_n: int = START_N,
+def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int = START_N,
                 reasons=None, constraints: LabConstraints = LabConstraints(), seed: int = 0,
-                n_boot: int = 500, min_information: float = 0.001, twin_world=None, progress=None) -> dict:
+                n_boot: int = 500, min_information: float = 0.001, measured: pd.DataFrame | None = None,
+                progress=None) -> dict:
     """Design → measure → diagnose against a twin until :func:`should_stop`.
 
-    ``effects`` is the twin's hidden effects ({} for a nominal twin); ``twin_world`` an
-    optional :class:`~attainment_lite.sim.world.WorldConfig` for a cause outside the
-    catalogue. Returns ``history`` (a table: ``batch``, ``n_trials``, ``verdict``, ``named``,
-    ``information`` of the batch that followed, and P(cause) columns), ``measured`` (every
-    trial), ``report`` (the last diagnosis) and ``stopped`` (why).
+    ``twin`` runs the trials (a :class:`~attainment_lite.sim.effects.Twin` with hidden
+    effects, or a changed world for a cause outside the catalogue). ``measured``: trials
+    already measured (the loop designs from them instead of a space-filling start). Returns
+    ``history`` (a table: ``batch``, ``n_trials``, ``verdict``, ``named``, ``information`` of
+    the batch that followed, and P(cause) columns), ``measured`` (every trial), ``report``
+    (the last diagnosis; None while the trials hold one outcome only) and ``stopped`` (why).
+    ``progress`` is called with each history row.
     """
-    twin = Twin(dict(effects)) if twin_world is None else Twin(dict(effects), world=twin_world)
-    rows, measured, report = [], None, None
-    batch_points = start_trials(start_n, constraints=constraints, seed=seed)
+    k, budget, seed = check_positive_int(k, "k"), check_positive_int(budget, "budget"), check_seed(seed)
+    rows, report = [], None
+    columns = [*AXES, "success", "failure_reason", "time_s"]
+    if measured is not None:
+        measured = measured[[c for c in columns if c in measured.columns]].copy()
+    batch_points = None if measured is not None else start_trials(start_n, constraints=constraints, seed=seed)
     for batch in range(10_000):
-        design = points_design(batch_points[list(AXES)], seed=seed * 7919 + batch)
-        trials = run_sweep(design, runner=twin, n_jobs=1, progress=False)
-        table = trials[[*AXES, "success", "failure_reason", "time_s"]].copy()
-        table["failure_reason"] = table["failure_reason"].astype(str)
-        measured = table if measured is None else pd.concat([measured, table], ignore_index=True)
+        if batch_points is not None:
+            design = points_design(batch_points[list(AXES)], seed=seed * 7919 + batch)
+            trials = run_sweep(design, runner=twin, n_jobs=1, progress=False)
+            table = trials[columns].copy()
+            table["failure_reason"] = table["failure_reason"].astype(str)
+            measured = table if measured is None else pd.concat([measured, table], ignore_index=True)
         measured = measured.reset_index(drop=True)
         measured["trial_id"] = [f"m{i:04d}" for i in range(len(measured))]
-        checked = validate_measured(measured[["trial_id", *AXES, "success", "failure_reason", "time_s"]], min_trials=1,
-                                    both_outcomes=False)
+        with warnings.catch_warnings():
+            # a twin can repeat a trial to the last digit of its time (a point chosen twice); a lab's log cannot
+            warnings.simplefilter("ignore", CopiedRowsWarning)
+            checked = validate_measured(measured[["trial_id", *[c for c in columns if c in measured.columns]]],
+                                        min_trials=1, both_outcomes=False)
         both = 0 < checked["success"].sum() < len(checked)  # a diagnosis needs both outcomes; the design does not
         report = explain(checked, emulators, n_boot=n_boot, seed=seed, reasons=reasons, pairs=False) if both else None
         reason = should_stop(report, None, len(checked), budget=budget, min_information=min_information)
-        nxt = None
+        nxt, information = None, None
         if reason is None:
             nxt = next_trials(checked, emulators, min(k, budget - len(checked)), constraints=constraints,
                               reasons=reasons, seed=seed + batch + 1)
-            probs = pd.Series(nxt.attrs["cause_probabilities"])
-            reason = should_stop(report, nxt.attrs["information"], len(checked), budget=budget,
+            probs, information = pd.Series(nxt.attrs["cause_probabilities"]), nxt.attrs["information"]
+            reason = should_stop(report, information, len(checked), budget=budget,
                                  min_information=min_information, leading_cause=str(probs.idxmax()))
-            if reason is None and nxt.attrs["information"] < min_information:
+            if reason is None and information < min_information:
                 # nothing the design could tell apart: a space-filling batch serves the diagnosis's own test
                 nxt = start_trials(len(nxt), constraints=constraints, seed=seed + 1000 + batch)
         else:
             probs = cause_posterior(checked, emulators, reasons=reasons).cause_probabilities()
         rows.append({"batch": batch, "n_trials": len(checked), "verdict": None if report is None else report["verdict"],
                      "named": None if report is None else report["named"],
-                     "information": None if nxt is None else nxt.attrs.get("information"),
+                     "information": information,
                      **{f"p_{c}": float(v) for c, v in probs.items()}})
         if progress is not None:
             progress(rows[-1])
