@@ -9,4 +9,5 @@ chapters:
   - file: book/fixes
   - file: book/mapping
   - file: book/measured
+  - file: book/design
   - file: book/reproduction

@@ -52,7 +52,7 @@ from .reasons import has_reasons, reason_codes
 from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 
 __all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
-           "batch_information",
+           "batch_information", "information_map",
            "next_trials", "start_trials", "should_stop", "closed_loop", "PHI_POINTS",
            "POOL_N", "N_SAMPLES", "START_N"]
 
@@ -258,6 +258,25 @@ def batch_information(O: np.ndarray, posterior: CausePosterior, chosen: list[int
     m = cause_index[h]
     log_pym = log_joint_m[np.arange(n_samples), :, m] - log_W[m][:, None]
     return np.mean(log_pym - log_py, axis=0)
+
+
+def information_map(measured: pd.DataFrame | None, emulators, *, reasons=None, n_angle: int = 16, n_kp: int = 16,
+                    ki: float | None = None, kd: float | None = None, seed: int = 0) -> pd.DataFrame:
+    """What one more trial at each point of a grid of angle × Kp (both ice states) would tell about the cause.
+
+    Ki and Kd are held at ``ki``/``kd`` (the middle of their design ranges by default).
+    Columns: the point x and ``information`` (nats), for :func:`~attainment_lite.discrepancy.figures.plot_information_map`.
+    """
+    n_angle, n_kp = check_positive_int(n_angle, "n_angle"), check_positive_int(n_kp, "n_kp")
+    fixed = {"ki": float(np.mean(DESIGN_SPACE["ki"])) if ki is None else float(ki),
+             "kd": float(np.mean(DESIGN_SPACE["kd"])) if kd is None else float(kd)}
+    angles = np.linspace(*DESIGN_SPACE["angle_deg"], n_angle)
+    kps = np.linspace(*DESIGN_SPACE["kp"], n_kp)
+    grid = pd.DataFrame([{"ice": ice, "angle_deg": a, "kp": k, **fixed} for ice in (0, 1) for k in kps for a in angles])
+    grid = grid[list(AXES)]
+    posterior = cause_posterior(measured, emulators, reasons=reasons)
+    O = outcome_probabilities(grid, emulators, posterior, reasons)
+    return grid.assign(information=batch_information(O, posterior, [], seed=seed))
 
 
 def _greedy(O, posterior, k, seed, allowed=None, progress: bool = False) -> tuple[list[int], list[float]]:

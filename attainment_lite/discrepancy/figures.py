@@ -14,7 +14,8 @@ from ..figure_style import OKABE_ITO
 from ..sim.effects import EFFECTS
 from .detect import ANGLE_EDGES, KP_EDGES
 
-__all__ = ["plot_discrepancy_cells", "plot_likelihood_profiles", "plot_power_curve", "plot_model_scores"]
+__all__ = ["plot_discrepancy_cells", "plot_likelihood_profiles", "plot_power_curve", "plot_model_scores",
+           "plot_information_map", "plot_cause_posterior"]
 
 _SIGNIFICANT = 0.05
 _PAGE_WIDTH_IN = 7.4  # the book's text width: figures drawn at it are read at their font sizes
@@ -142,3 +143,48 @@ def plot_model_scores(table: pd.DataFrame, ax=None):
     ax.set_xlabel("held-out log-loss per trial (nats; lower is better)")
     ax.set_xlim(left=0)
     return ax
+
+
+def plot_information_map(table: pd.DataFrame, chosen: pd.DataFrame | None = None, axes=None):
+    """What one more trial would tell about the cause, over angle × Kp, one panel per ice state.
+
+    ``table`` as from :func:`~attainment_lite.discrepancy.design.information_map`; ``chosen``
+    (optional) marks a batch's points (crosses) on their ice state's panel.
+    """
+    # deferred: pyplot costs about 0.7 s at import
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(_PAGE_WIDTH_IN, 3.2), sharey=True, constrained_layout=True)
+    top = float(table["information"].max())
+    image = None
+    for ax, ice in zip(axes, (0, 1)):
+        own = table[table["ice"] == ice].pivot(index="kp", columns="angle_deg", values="information")
+        image = ax.pcolormesh(own.columns, own.index, own.to_numpy(), cmap="viridis", vmin=0, vmax=top,
+                              shading="nearest")
+        if chosen is not None:
+            mine = chosen[chosen["ice"] == ice]
+            ax.plot(mine["angle_deg"], mine["kp"], "x", color=OKABE_ITO["vermillion"], ms=9, mew=2.5)
+        ax.set_xlabel("ramp angle (°)")
+        ax.set_title("ice" if ice else "no ice")
+    axes[0].set_ylabel("Kp")
+    axes[0].figure.colorbar(image, ax=list(axes), label="information about the cause (nats)")
+    return axes
+
+
+def plot_cause_posterior(history: pd.DataFrame, ax=None):
+    """P(cause) after each batch of a closed loop, against the number of trials measured."""
+    # deferred: pyplot costs about 0.7 s at import
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(_PAGE_WIDTH_IN, 3.0), constrained_layout=True)
+    colours = list(OKABE_ITO.values())
+    for i, col in enumerate(c for c in history.columns if c.startswith("p_")):
+        ax.plot(history["n_trials"], history[col], "o-", color=colours[i % len(colours)], label=col[2:], lw=1.8, ms=4)
+    ax.set_xlabel("trials measured")
+    ax.set_ylabel("P(cause | trials)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8, ncols=2, frameon=False)
+    return ax
+
