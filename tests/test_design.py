@@ -140,3 +140,16 @@ def test_start_trials_are_space_filling_and_share_the_ice_when_asked():
     table = start_trials(8, constraints=LabConstraints(same_ice=True), seed=SEED)
     assert len(table) == 8 and table["ice"].nunique() == 1
     assert table["angle_deg"].max() - table["angle_deg"].min() > 15  # spread over the ramp's range
+
+
+def test_where_success_cannot_separate_two_causes_the_reasons_can_and_the_words_say_so():
+    from attainment_lite.discrepancy.design import _separating_measurement, pair_information
+
+    # both causes succeed half the time at the point; a failure stalls under a, slides back under b
+    O = np.array([[[0.5, 0.45, 0.05]], [[0.5, 0.05, 0.45]], [[0.5, 0.25, 0.25]]])
+    posterior = CausePosterior(["a", "b", "c"], np.full(3, np.nan), np.log([0.45, 0.45, 0.1]))
+    info = pair_information(O, posterior, [0], "a", "b", seed=SEED)
+    assert abs(info["success_only"]) < 0.02 and info["with_reasons"] > 0.1, info
+    words = _separating_measurement(posterior, O, [0], True, seed=SEED)
+    assert "leading causes are a (0.45) and b (0.45)" in words
+    assert "success alone hardly separates them, the failures' reasons do" in words

@@ -52,7 +52,7 @@ from .reasons import has_reasons, reason_codes
 from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 
 __all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
-           "batch_information", "information_map",
+           "batch_information", "pair_information", "information_map",
            "next_trials", "start_trials", "should_stop", "closed_loop", "PHI_POINTS",
            "POOL_N", "N_SAMPLES", "START_N"]
 
@@ -322,27 +322,54 @@ def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constra
     table = pool.iloc[chosen].reset_index(drop=True)
     table.insert(len(AXES), "setup", [f"{'ice' if r.ice else 'no ice'}, ramp {r.angle_deg:.3g}°" for r in table.itertuples()])
     table["expected_information"] = gains
-    success_only = O[..., :1]
-    success_only = np.concatenate([success_only, 1 - success_only], axis=-1)
+    success_only = _success_only(O)
     table.attrs.update(
         information=float(sum(gains)),
         information_success_only=float(batch_information(success_only, posterior, chosen[:-1], seed=seed)[chosen[-1]])
         if reasons is not None else float(sum(gains)),
         cause_probabilities=posterior.cause_probabilities().to_dict(),
-        separating=_separating_measurement(posterior, O, chosen, reasons is not None))
+        separating=_separating_measurement(posterior, O, chosen, reasons is not None, seed=seed))
     return table
 
 
-def _separating_measurement(posterior: CausePosterior, O, chosen, with_reasons: bool) -> str:
-    """Which measurement would tell the two leading causes apart, in words."""
+def _success_only(O: np.ndarray) -> np.ndarray:
+    """The outcome laws with the failure reasons merged: success or failure only."""
+    return np.concatenate([O[..., :1], 1 - O[..., :1]], axis=-1)
+
+
+def pair_information(O: np.ndarray, posterior: CausePosterior, chosen: list[int], a: str, b: str, *,
+                     seed: int = 0) -> dict:
+    """What the batch ``chosen`` tells between causes ``a`` and ``b`` alone (the posterior kept to those two).
+
+    Returns ``{"with_reasons": nats, "success_only": nats}`` (equal when ``O`` holds success only).
+    """
+    keep = np.isin(np.array(posterior.causes), [a, b])
+    sub = CausePosterior([c for c, k in zip(posterior.causes, keep) if k], posterior.phis[keep],
+                         posterior.log_weights[keep] - logsumexp(posterior.log_weights[keep]))
+    O = O[keep]
+    last, rest = chosen[-1], chosen[:-1]
+    return {"with_reasons": float(batch_information(O, sub, rest, seed=seed)[last]),
+            "success_only": float(batch_information(_success_only(O), sub, rest, seed=seed)[last])}
+
+
+def _separating_measurement(posterior: CausePosterior, O, chosen, with_reasons: bool, seed: int = 0) -> str:
+    """Which measurement would tell the two leading causes apart, in words, from what the batch tells between them."""
     probs = posterior.cause_probabilities().sort_values(ascending=False)
     a, b = probs.index[:2]
     words = f"the leading causes are {a} ({probs[a]:.2f}) and {b} ({probs[b]:.2f})"
+    info = pair_information(O, posterior, chosen, a, b, seed=seed)
+    if with_reasons:
+        words += (f"; between them this batch tells {info['with_reasons']:.3f} nats, "
+                  f"{info['success_only']:.3f} from success alone")
+        if info["with_reasons"] > 0 and info["success_only"] < 0.25 * info["with_reasons"]:
+            words += ": success alone hardly separates them, the failures' reasons do (record them)"
+        else:
+            words += ": record the failures' reasons too"
+    else:
+        words += f"; between them this batch tells {info['success_only']:.3f} nats (the trials' reasons would add more)"
     if "angle_bias" in (a, b):
         words += ("; a camera reading of the ramp's angle (the mapping chapter's predictor) tells an angle bias "
                   "apart from the others directly")
-    if with_reasons:
-        words += "; the failures' reasons are part of this batch's information: record them"
     return words + "; the trial time is logged but not modelled"
 
 
