@@ -65,7 +65,6 @@ N_SAMPLES = 384
 #: Trials of the space-filling start when nothing is measured yet.
 START_N = 8
 _ANGLE = AXES.index("angle_deg")
-_ICE = AXES.index("ice")
 
 
 @dataclass(frozen=True)
