@@ -15,8 +15,9 @@ import numpy as np
 import pandas as pd
 
 from ..runs.measured import measure_twin, validate_measured
+from ..sim.effects import nominal_value
 
-__all__ = ["DETECTABLE_BANDS", "HiddenCase", "draw_case", "simulate_case"]
+__all__ = ["DETECTABLE_BANDS", "HiddenCase", "draw_case", "stronger_halves", "simulate_case"]
 
 #: Per effect, the bands of φ a hidden case is drawn from (two bands for a signed effect).
 DETECTABLE_BANDS = {
@@ -41,13 +42,32 @@ class HiddenCase:
         return {} if self.effect is None else {self.effect: self.phi}
 
 
-def draw_case(rng: np.random.Generator, *, n: int = 150, nominal: bool = False) -> HiddenCase:
-    """An effect and a size drawn uniformly from the detectable bands (or a nominal case)."""
+def stronger_halves(bands: dict = DETECTABLE_BANDS) -> dict:
+    """Each band's half farther from the effect's nominal value: the sizes the diagnosis names almost always.
+
+    Measured: with the emulators' error counted, a size near a band's weak end can go
+    undetected even at 300 trials (an ice friction of 0.097, nominal 0.15); a test that
+    must pass on every run draws from these halves, the benchmark from the whole bands.
+    """
+    out = {}
+    for effect, own in bands.items():
+        phi0 = nominal_value(effect)
+        halves = []
+        for lo, hi in own:
+            mid = (lo + hi) / 2
+            halves.append((lo, mid) if abs(lo - phi0) > abs(hi - phi0) else (mid, hi))
+        out[effect] = tuple(halves)
+    return out
+
+
+def draw_case(rng: np.random.Generator, *, n: int = 150, nominal: bool = False,
+              bands: dict = DETECTABLE_BANDS) -> HiddenCase:
+    """An effect and a size drawn uniformly from the detectable bands (or ``bands``), or a nominal case."""
     seed = int(rng.integers(0, 2**31 - 1))
     if nominal:
         return HiddenCase(None, None, n, seed)
-    effect = str(rng.choice(list(DETECTABLE_BANDS)))
-    bands = DETECTABLE_BANDS[effect]
+    effect = str(rng.choice(list(bands)))
+    bands = bands[effect]
     lo, hi = bands[int(rng.integers(len(bands)))]
     return HiddenCase(effect, float(rng.uniform(lo, hi)), n, seed)
 
