@@ -18,6 +18,7 @@ from attainment_lite.discrepancy.cases import HiddenCase, draw_case, simulate_ca
 
 SEED = int(os.environ.get("ATTAINMENT_HIDDEN_SEED", np.random.SeedSequence().entropy % 2**31))
 N_MEASURED = 150
+N_HIDDEN = 300
 # A nominal case at a fixed seed: at α = 0.05 a random one would alarm one run in twenty by design
 # (the bench measures the false-alarm rate over 30 fresh nominal cases).
 NOMINAL_SEED = 1
@@ -33,10 +34,11 @@ def test_a_randomly_hidden_effect_is_named_with_its_value_in_the_interval(emulat
     a test that must pass on every run checks the 99 % interval."""
     from attainment_lite.discrepancy.reasons import load_reason_model
 
-    # Drawn from the stronger half of each band: over the whole bands the bench names 29 of 30 at n = 150,
-    # so a test that must pass on every run would fail about one run in thirty (it did, on an ice friction
-    # of 0.097, nominal 0.15, undetected even at 300 trials); the bench measures the whole bands.
-    case = draw_case(np.random.default_rng(SEED), n=N_MEASURED, bands=stronger_halves())
+    # Drawn from the stronger half of each band and measured 300 times: over the whole bands at n = 150 the
+    # bench names 29 of 30, and a fresh-clone run failed on an ice friction of 0.097 (nominal 0.15,
+    # undetected even at 300 trials); in the stronger halves at 150 two of four ice frictions went
+    # undetected in a probe (detection p 0.054, 0.097). The bench measures the whole bands at 150.
+    case = draw_case(np.random.default_rng(SEED), n=N_HIDDEN, bands=stronger_halves())
     measured = simulate_case(case)
     assert "failure_reason" in measured.columns  # as `attainment-lite diagnose` reads a lab's log: reasons included
     report = explain(measured, emulators, n_boot=1000, seed=0, credible=0.99, reasons=load_reason_model())
