@@ -75,6 +75,7 @@ def _reason_stats(codes: np.ndarray, logR: np.ndarray, R: np.ndarray):
     expected = (R * fail[..., None]).sum(axis=-2)
     # a reason expected less than once (a flip where flips are rare) would, drawn once, dominate X²
     # and fatten the null's tail until nothing is rejected: such cells are divided by 1, not by E
+    # (set after seeing the bench's heavier-rotor cases, as was the min-p combination below)
     x2 = ((counts - expected) ** 2 / np.maximum(expected, 1.0)).sum(axis=-1)
     return deviance, x2
 

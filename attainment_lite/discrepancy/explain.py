@@ -246,6 +246,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                       separating_points=_separating_points(emulators, close, seed=seed).to_dict("records"),
                       reason=(f"{' and '.join(close['effect'])} explain the measured trials about equally "
                               f"(Bayes factor of the best over the next {bayes_factor_text(best.log_bf - second.log_bf)})"))
+    # the rules for "other" were written after its evidence was computed on the bench's cases
+    # (where it never beats a catalogue name); a name needs more evidence than it, as than the runner-up
     elif other - best.log_bf >= STRONG_LOG_BF:
         report.update(verdict="unexplained", reason=(
             f"the simulator is wrong (p = {detection['p_value']:.3g}), and a free-form discrepancy explains the "
