@@ -48,7 +48,7 @@ from .evidence import trapezoid_weights
 from .explain import OTHER, explain
 from .likelihood import has_error_model
 from .other import AMPLITUDES, other_log_evidence
-from .reasons import has_reasons, reason_codes
+from .reasons import has_reasons, reason_profiles
 from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 
 __all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
@@ -186,12 +186,14 @@ def _reason_probabilities(X, reasons, causes, phis) -> np.ndarray:
 
 
 def _reason_loglik(measured, reasons, causes, phis) -> np.ndarray:
-    codes = reason_codes(measured)
-    fail = codes >= 0
-    if not fail.any():
-        return np.zeros(len(causes))
-    R = _reason_probabilities(measured.loc[fail, list(AXES)], reasons, causes, phis)
-    return np.log(R[:, np.arange(int(fail.sum())), codes[fail]]).sum(axis=1)
+    """Each hypothesis's reason log-likelihood, by the evidence's own :func:`~attainment_lite.discrepancy.reasons.reason_profiles`."""
+    causes = np.array(causes)
+    effects = [e for e in dict.fromkeys(causes) if e not in (NOMINAL, OTHER)]
+    by_reason = reason_profiles(measured, reasons, {e: phis[causes == e] for e in effects})
+    out = np.full(len(causes), by_reason["l0"])  # nominal and other: the nominal reasons
+    for e in effects:
+        out[causes == e] = by_reason["profiles"][e]
+    return out
 
 
 def candidate_pool(constraints: LabConstraints = LabConstraints(), *, n: int = POOL_N, seed: int = 0) -> pd.DataFrame:
