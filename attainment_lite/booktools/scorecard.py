@@ -196,6 +196,16 @@ ROWS: tuple[Row, ...] = (
         "measured", "answer_named_right", None, "not comparable", "not comparable",
         "the book's main addition; `make bench` measures naming, false alarms and intervals on hidden cases "
         "(_build/bench/discrepancy.json)", fmt="{:.0f}", unit=" (the chapter's hidden effect named right)"),
+    Row("", "— (not in the paper)", "—", "measured", "hidden_named_share", None, "not comparable", "not comparable",
+        "hidden effects drawn as the tests draw them, 150 trials each, at the chapter's size; the bench's "
+        "name_accuracy and wrong_name_rate count 30 cases", fmt="{:.0%}", unit=" of the chapter's hidden cases named right"),
+    Row("", "— (not in the paper)", "—", "measured", "cover_share", None, "not comparable", "not comparable",
+        "the 90 % interval of φ on the same cases; the bench's phi_coverage_90 counts 60", fmt="{:.0%}",
+        unit=" of their 90 % intervals hold the truth"),
+    Row("", "— (not in the paper)", "—", "measured", "trust_alarm_share", None, "not comparable", "not comparable",
+        "sets of the committed nominal trials, which also set the emulator's error scale; the bench's "
+        "false_alarm_rate_n150/_n300/_n600 count fresh nominal runs", fmt="{:.0%}",
+        unit=" of nominal sets called wrong (α = 5 %)"),
     Row("The GP's fit time", "about a minute", "its method", "regions", "fit_s", None, "not comparable",
         "not comparable", "another machine, another implementation and likelihood", fmt="{:.1f}", unit=" s"),
 )
