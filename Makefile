@@ -9,7 +9,7 @@ MATHJAX := _vendor/mathjax
 # Committed data sets (data/<name>.parquet + .provenance.json), see attainment_lite/datasets.py.
 DATASETS := sweep400 sweep2000 dense4096 slices effects emulators measured
 
-.PHONY: all venv book test bench vendor browser clean data model
+.PHONY: all venv book test bench vendor browser clean data data-sample-image model
 
 all: test
 
@@ -49,9 +49,12 @@ test: venv vendor browser
 bench: venv
 	$(BIN)/python -m benchmarks
 
-# Regenerate every committed data set, or one with `make data-<name>`.
-data: venv
+# Regenerate every committed data set, or one with `make data-<name>`; and the sample picture
+# of the physical domain that the README's `predict` reads (its truth in its sidecar).
+data: venv data-sample-image
 	$(BIN)/python -m attainment_lite.cli data $(DATASETS)
+data-sample-image: venv
+	$(BIN)/python -m attainment_lite.cli render --ice 1 --angle 13.5 --seed 3 --out data/sample_ramp.png --force
 data-%: venv
 	$(BIN)/python -m attainment_lite.cli data $*
 

@@ -12,13 +12,16 @@
     attainment-lite fix --ice 1 --angle 13.5 --kp 0.05 --ki 1e-6 --kd 0 [--counterfactual angle_deg] [--verify 20]
     attainment-lite predict --image photo.png --kp 0.5 --ki 1e-5 --kd 0 [--ice threshold|probability]
                             [--method ridge|line] [--samples 64] [--json out.json]
+    attainment-lite render --ice 1 --angle 13.5 --out ramp.png [--seed 0] [--size 64]   # a physical-domain picture
     attainment-lite data sweep400 sweep2000       # regenerate committed data (make data)
     attainment-lite model [--out data/vae.pt]     # retrain the committed Beta-VAE (make model)
 
 A user error -- a value outside the space X, an output name that cannot be written, an
 unknown data set, an unreachable scheduler -- is one line on stderr and exit status 2,
 found before any work starts where it can be; ``--debug`` shows its traceback. Any
-other exception is a bug and keeps its traceback.
+other exception is a bug and keeps its traceback. A command never replaces a file it
+writes unless given ``--force`` (as ``cp -i`` asks first), and never a read-only one;
+it writes last, after every check, so a refused result leaves the old file as it was.
 """
 
 from __future__ import annotations
@@ -59,8 +62,12 @@ def _sweep(args) -> int:
     from .runs import designs, sweep
     from .runs.provenance import write_provenance
     from .trials_table import check_parquet_path, save_trials
+    from .validation import check_n_jobs
+    from .wording import count
 
-    out = check_parquet_path(args.out, "--out")
+    out = check_parquet_path(args.out, "--out", force=args.force)
+    if not args.scheduler:
+        check_n_jobs(args.n_jobs, "--n-jobs")
     store = sweep.SweepStore(args.store) if args.store else None
     if store is not None and store.path.exists() and not store.path.is_dir():
         raise ValueError(f"--store {store.path} is a file; a store is a folder")
@@ -96,7 +103,7 @@ def _sweep(args) -> int:
     else:
         arguments = {"design": args.design, "n": args.n, "repeats": args.repeats}
     write_provenance(out, generator="attainment-lite sweep", seed=args.seed, arguments=arguments)
-    print(f"{len(trials)} trials -> {out}")
+    print(f"{count(len(trials), 'trial')} -> {out}")
     if args.adaptive and sampler.model_ is not None:
         last = sampler.history_.iloc[-1]
         why = "the stopping rule" if sampler.should_stop() else "the budget"
@@ -138,32 +145,41 @@ def _check_adaptive(args):
 def _measure(args) -> int:
     from .runs.measured import check_measured_path, measure_twin, parse_effects, save_measured
     from .sim.effects import Twin
-    from .validation import check_positive_int, check_seed
+    from .validation import check_n_jobs, check_positive_int, check_seed
+    from .wording import count
 
-    out = check_measured_path(args.out, "--out")
+    out = check_measured_path(args.out, "--out", force=args.force)
     effects = parse_effects(args.twin)
     Twin(effects)  # names and values checked before any trial runs
     n = check_positive_int(args.n, "--n")
     seed = check_seed(args.seed, "--seed")
-    table = measure_twin(effects, n, seed, n_jobs=args.n_jobs)
+    n_jobs = check_n_jobs(args.n_jobs, "--n-jobs")
+    table = measure_twin(effects, n, seed, n_jobs=n_jobs)
     save_measured(table, out)
-    print(f"{len(table)} measured trials ({int(table['success'].sum())} successes) -> {out}")
+    successes = int(table["success"].sum())
+    print(f"{count(len(table), 'measured trial')} ({count(successes, 'success', 'successes')}) -> {out}")
+    if successes in (0, len(table)):
+        warnings.warn(f"every trial {'succeeded' if successes else 'failed'}: diagnose needs both outcomes "
+                      "(next-trials can start from this file)")
     return 0
 
 
 def _diagnose(args) -> int:
-    from pathlib import Path
-
     from .discrepancy.emulator import load_emulators
     from .discrepancy.explain import explain
     from .discrepancy.reasons import has_reasons, load_reason_model
     from .discrepancy.report import report_json, report_text
+    from .discrepancy.detect import check_n_boot
     from .runs.measured import load_measured
+    from .validation import check_n_jobs, check_output_path
 
-    if args.json is not None and Path(args.json).suffix != ".json":
-        raise ValueError(f"--json must end in .json; got {Path(args.json).name!r}")
+    if args.json is not None:
+        check_output_path(args.json, "--json", (".json",), force=args.force)
     if not 10 <= args.design_n <= 512:
         raise ValueError(f"--design-n must lie in [10, 512] (points of the emulators' design); got {args.design_n}")
+    check_n_boot(args.n_boot, "--n-boot")
+    if args.gain:
+        check_n_jobs(args.n_jobs, "--n-jobs")
     measured = load_measured(args.measured)
     emulators = load_emulators()
     reasons = load_reason_model() if has_reasons(measured) else None
@@ -198,7 +214,7 @@ def _next_trials(args) -> int:
     from .runs.measured import check_measured_path, load_measured
     from .validation import check_positive_int, check_seed
 
-    out = check_measured_path(args.out, "--out")
+    out = check_measured_path(args.out, "--out", force=args.force)
     k = check_positive_int(args.k, "--k")
     seed = check_seed(args.seed, "--seed")
     if (args.measured is None) == (not args.start):
@@ -249,11 +265,17 @@ def _save_plan(table, out) -> None:
 
 
 def _fix(args) -> int:
-    from .validation import check_positive_int
+    from .space import X_AXES
+    from .validation import check_n_jobs, check_positive_int, check_real
 
-    point = {"ice": args.ice, "angle_deg": args.angle_deg, "kp": args.kp, "ki": args.ki, "kd": args.kd}
+    flags = {"ice": "--ice", "angle_deg": "--angle", "kp": "--kp", "ki": "--ki", "kd": "--kd"}
+    point = {}
+    for name, flag in flags.items():  # the point inside the space's limits, named as typed, before the model loads
+        spec = X_AXES[name]
+        point[name] = check_real(getattr(args, name), flag, low=spec.low, high=spec.high, hint=spec.hint)
     if args.verify is not None:
         check_positive_int(args.verify, "--verify")
+        check_n_jobs(args.n_jobs, "--n-jobs")
     from .fixes.fix import adaptive_fix, counterfactual_fix, verify
     from .regions.reference_model import REFERENCE_DATASET, reference_model
 
@@ -276,10 +298,8 @@ def _fix(args) -> int:
 
 
 def _predict(args) -> int:
-    from pathlib import Path
-
     from .space import X_AXES
-    from .validation import check_positive_int, check_real
+    from .validation import check_output_path, check_positive_int, check_real
 
     gains = {}
     for name in ("kp", "ki", "kd"):  # the gains inside the space's limits, before any model loads
@@ -287,11 +307,7 @@ def _predict(args) -> int:
         gains[name] = check_real(getattr(args, name), f"--{name}", low=spec.low, high=spec.high, hint=spec.hint)
     n_samples = check_positive_int(args.samples, "--samples")
     if args.json is not None:
-        out = Path(args.json)
-        if out.suffix != ".json":
-            raise ValueError(f"--json must end in .json; got {out.name!r}")
-        if out.parent.exists() and not out.parent.is_dir():
-            raise ValueError(f"--json {out} lies below {out.parent}, which is a file, not a folder")
+        check_output_path(args.json, "--json", (".json",), force=args.force)
     from .mapping.predictor import CALIBRATION_K, default_predictor, read_image
 
     image, note = read_image(args.image)
@@ -308,6 +324,9 @@ def _predict(args) -> int:
         "in_region": bool(row["in_region"]), "gains": gains, "method": args.method, "ice_reading": args.ice,
         "note": note,
     }
+    if "in_domain" in row.index:
+        result.update(in_domain=bool(row["in_domain"]), domain_p=float(row["domain_p"]),
+                      reconstruction_error=float(row["reconstruction_error"]))
     print(f"image: {args.image} (map: {args.method}, calibrated on {CALIBRATION_K} "
           f"labelled physical images)")
     print(f"ice: {result['ice']} (the ice line reads {result['ice_value']:.2f}, ice at >= 0.5; "
@@ -320,11 +339,46 @@ def _predict(args) -> int:
     where = "inside" if result["in_region"] else "outside"
     print(f"gains kp = {gains['kp']:g}, ki = {gains['ki']:g}, kd = {gains['kd']:g}: {where} the attainment "
           f"region (p̂ {'>=' if result['in_region'] else '<'} η = {eta:g})")
+    if result.get("in_domain") is False:
+        worst = float(predictor.novelty.scores_.max())
+        warnings.warn(f"this image is unlike the {CALIBRATION_K} physical calibration images (the encoder "
+                      f"reconstructs it with error {result['reconstruction_error']:.3f}, theirs at most {worst:.3f}; "
+                      f"conformal p = {result['domain_p']:.2g}): the readings above may be meaningless")
     if args.json is not None:
         from .atomic import atomic_write_text
 
         atomic_write_text(args.json, json.dumps(result, indent=2) + "\n")
         print(f"-> {args.json}")
+    return 0
+
+
+def _render(args) -> int:
+    from .runs.provenance import write_provenance
+    from .space import X_AXES
+    from .validation import check_output_path, check_positive_int, check_real, check_seed
+
+    out = check_output_path(args.out, "--out", (".png",), force=args.force)
+    spec = X_AXES["angle_deg"]
+    angle = check_real(args.angle_deg, "--angle", low=spec.low, high=spec.high, hint=spec.hint)
+    seed = check_seed(args.seed, "--seed")
+    size = check_positive_int(args.size, "--size", minimum=32, why="the predictor reads 32 pixels a side or more")
+    if size > 1024:
+        raise ValueError(f"--size must be at most 1024 pixels; got {size}")
+    from PIL import Image, PngImagePlugin
+
+    from .atomic import atomic_write
+    from .mapping.domain import render_physical
+
+    image = render_physical(angle, args.ice, seed=seed, size=size)
+    info = PngImagePlugin.PngInfo()
+    truth = {"ice": args.ice, "angle_deg": angle, "seed": seed, "domain": "the book's physical domain"}
+    info.add_text("attainment-lite", json.dumps(truth))
+    with atomic_write(out, "wb") as fh:
+        Image.fromarray(image).save(fh, format="PNG", pnginfo=info)
+    write_provenance(out, generator="attainment-lite render", arguments={"ice": args.ice, "angle_deg": angle,
+                                                                         "size": size}, seed=seed)
+    print(f"{out}: the physical camera's picture of the ramp, ice = {args.ice}, angle {angle:g}° (seed {seed}), "
+          f"{size}×{size} pixels; the truth is in {out.name}.provenance.json")
     return 0
 
 
@@ -343,15 +397,19 @@ def _data(args) -> int:
 
 
 def _model(args) -> int:
-    from pathlib import Path
+    from .validation import check_output_path
 
-    if args.out is not None and Path(args.out).suffix != ".pt":
-        raise ValueError(f"--out must end in .pt (a torch checkpoint); got {Path(args.out).name!r}")
+    if args.out is not None:
+        check_output_path(args.out, "--out", (".pt",))  # replaced by design: make model rewrites data/vae.pt
     from .features.pretrained import train_pretrained
 
     path = train_pretrained(args.out)
     print(f"Beta-VAE -> {path}")
     return 0
+
+
+#: Every command that writes a file refuses one already there unless told, as ``cp -i`` or ``git`` do.
+_FORCE_HELP = "replace the output file if it exists (a read-only file is never replaced)"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -374,6 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, required=True)
     s.add_argument("--out", required=True, help="Parquet file to write")
     s.add_argument("--store", default=None, help="resumable store directory (a killed sweep resumes)")
+    s.add_argument("--force", action="store_true", help=_FORCE_HELP)
     s.add_argument("--n-jobs", type=int, default=2, help="local worker processes")
     s.add_argument("--scheduler", default=None, help="dask.distributed scheduler address to run on")
     s.add_argument("--connect-timeout-s", type=float, default=10.0, help="seconds to wait for the scheduler")
@@ -397,12 +456,14 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--n", type=int, required=True, help="number of measured trials (a Sobol design)")
     e.add_argument("--seed", type=int, required=True)
     e.add_argument("--out", required=True, help="measured file to write (.csv, .parquet)")
+    e.add_argument("--force", action="store_true", help=_FORCE_HELP)
     e.add_argument("--n-jobs", type=int, default=2, help="local worker processes")
     e.set_defaults(func=_measure)
 
     g = sub.add_parser("diagnose", help="what the simulator gets wrong on measured trials, and the named cause")
     g.add_argument("measured", help="measured trials (.csv, .parquet): ice, angle_deg, kp, ki, kd, success")
     g.add_argument("--json", default=None, help="also write the report as JSON to this file")
+    g.add_argument("--force", action="store_true", help=_FORCE_HELP)
     g.add_argument("--n-boot", type=int, default=2000, help="bootstrap replicates of the tests")
     g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap, the split and the fits")
     g.add_argument("--no-gain", dest="gain", action="store_false",
@@ -422,6 +483,7 @@ def build_parser() -> argparse.ArgumentParser:
     nt.add_argument("--pool", type=int, default=256, help="candidate points the batch is chosen from")
     nt.add_argument("--seed", type=int, default=0)
     nt.add_argument("--out", required=True, help="file of the next trials to write (.csv, .parquet)")
+    nt.add_argument("--force", action="store_true", help=_FORCE_HELP)
     nt.set_defaults(func=_next_trials)
 
     f = sub.add_parser("fix", help="the smallest change of x that the model predicts into the attainment region")
@@ -452,7 +514,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the angle's map: ridge on all latents, or the paper's line on the angle latent")
     p.add_argument("--samples", type=int, default=64, help="angles drawn around the mapped one (1: none)")
     p.add_argument("--json", default=None, help="also write the result as JSON to this file")
+    p.add_argument("--force", action="store_true", help=_FORCE_HELP)
     p.set_defaults(func=_predict)
+
+    r = sub.add_parser("render", help="draw a picture of the ramp as the book's physical camera sees it (for predict)")
+    r.add_argument("--ice", type=int, choices=(0, 1), required=True)
+    r.add_argument("--angle", "--angle-deg", dest="angle_deg", type=float, required=True, help="ramp angle, degrees")
+    r.add_argument("--seed", type=int, default=0, help="seed of the scene's textures and the sensor's noise")
+    r.add_argument("--size", type=int, default=64, help="pixels a side (default 64, what the encoder sees)")
+    r.add_argument("--out", required=True, help="PNG file to write (the truth goes to its provenance sidecar)")
+    r.add_argument("--force", action="store_true", help=_FORCE_HELP)
+    r.set_defaults(func=_render)
 
     d = sub.add_parser("data", help="regenerate committed data sets under data/")
     d.add_argument("names", nargs="*", help="data sets (default: all)")

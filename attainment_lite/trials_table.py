@@ -27,6 +27,7 @@ import numpy as np
 from .atomic import atomic_write
 from .lazy import LazyModule
 from .space import AXES, X_AXES
+from .validation import check_output_path
 
 pd = LazyModule("pandas")  # sweep workers import the schema, not pandas
 
@@ -472,8 +473,8 @@ def _check_not_radians(angle: pd.Series) -> None:
         raise ValueError(
             f"angle_deg looks like radians: its {positive.nunique()} distinct positive values all lie in "
             f"(0, {RADIANS_MAX}] (30° is 0.524 rad); row {_fmt_label(label)} has the largest, "
-            f"{float(positive.max())!r}. Convert with numpy.degrees, or pass check_radians=False if these "
-            "really are degrees"
+            f"{float(positive.max())!r}. Convert the column to degrees (× 180/π; numpy.degrees in "
+            "Python) and load it again"
         )
 
 
@@ -583,8 +584,10 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
     """
     path = Path(path)
     suffix = path.suffix.lower()
+    if path.is_dir():
+        raise ValueError(f"{path} is a folder; give a trials file (.parquet, .pq or .csv)")
     if suffix not in _PARQUET_SUFFIXES + (".csv",):
-        raise ValueError(f"path must end in .parquet, .pq or .csv; got {path.name!r}")
+        raise ValueError(f"a trials file must end in .parquet, .pq or .csv; got {path.name!r}")
     if not path.is_file():
         raise FileNotFoundError(f"no trials file at {path}")
     try:
@@ -598,6 +601,9 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
         kind = "Parquet" if suffix in _PARQUET_SUFFIXES else "CSV"
         raise ValueError(f"{path} is not a readable {kind} trials table ({type(exc).__name__}: "
                          f"{str(exc).splitlines()[0] if str(exc) else ''})") from exc
+    if suffix == ".csv" and len(df.columns) == 1 and ";" in str(df.columns[0]):
+        raise ValueError(f"{path} looks semicolon-separated (one column {str(df.columns[0])[:40]!r}...); "
+                         "save it with commas between the values, as CSV")
     if len(df) == 0:
         raise ValueError(f"{path} holds no trials (a header only); a trials table needs at least one row")
     stray = [c for c in df.columns if str(c).startswith("Unnamed: ")]
@@ -646,19 +652,11 @@ def load_trials(
     return table
 
 
-def check_parquet_path(path: str | os.PathLike, name: str = "path") -> Path:
+def check_parquet_path(path: str | os.PathLike, name: str = "path", *, force: bool | None = None) -> Path:
     """A path a trials table can be saved to: a ``.parquet``/``.pq`` name in a folder that exists or
     can be made, and not a folder itself. Checked before work starts, so a long sweep is not lost
-    at the end to a typo in its output name."""
-    path = Path(path)
-    if path.suffix.lower() not in _PARQUET_SUFFIXES:
-        raise ValueError(f"{name} must end in .parquet or .pq; got {path.name!r}")
-    if path.is_dir():
-        raise ValueError(f"{name} {path} is a folder; give a file name ending in .parquet")
-    parent = next((p for p in (path.parent, *path.parent.parents) if p.exists()), None)
-    if parent is not None and not parent.is_dir():
-        raise ValueError(f"{name} {path} lies below {parent}, which is a file, not a folder")
-    return path
+    at the end to a typo in its output name (``force``: see :func:`~attainment_lite.validation.check_output_path`)."""
+    return check_output_path(path, name, _PARQUET_SUFFIXES, force=force)
 
 
 def save_trials(

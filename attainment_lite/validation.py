@@ -4,14 +4,18 @@ Like :mod:`sklearn.utils.validation`: every module checks its seeds, counts and
 bounded numbers here, so an error reads the same wherever it is raised -- it names
 the argument, what is expected, and the value given -- and a fix to a check is made
 once. Tables are checked by :func:`attainment_lite.trials_table.validate_trials`, not here.
+Output paths are checked here too (:func:`check_output_path`), before any work starts.
 """
 
 from __future__ import annotations
 
 import math
 import numbers
+import os
+from pathlib import Path
 
-__all__ = ["check_seed", "check_positive_int", "check_real", "check_probability"]
+__all__ = ["check_seed", "check_positive_int", "check_real", "check_probability", "check_n_jobs",
+           "check_output_path"]
 
 
 def check_seed(seed, name: str = "seed") -> int:
@@ -65,3 +69,40 @@ def check_real(value, name: str, *, low: float = -math.inf, high: float = math.i
 def check_probability(value, name: str) -> float:
     """A level strictly between 0 and 1, such as the region's threshold η."""
     return check_real(value, name, low=0.0, high=1.0, low_open=True, high_open=True)
+
+
+def check_n_jobs(value, name: str = "n_jobs") -> int:
+    """Worker processes as joblib counts them: a non-zero integer, -1 for every core; returned as ``int``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value == 0:
+        raise ValueError(f"{name} must be a non-zero integer (-1 for every core); got {value!r}")
+    return int(value)
+
+
+def check_output_path(path, name: str, suffixes: tuple[str, ...], *, force: bool | None = None) -> Path:
+    """A file the caller will write, checked before the work that fills it; returned as a ``Path``.
+
+    The suffix must be one of ``suffixes`` (any case: ``.CSV`` is ``.csv``); the path
+    must not be a folder, and the nearest folder above it that exists must be a
+    writable folder (the missing ones are made when the file is written). ``force``
+    says what to do with a file already there: ``None`` replaces it (the Python API,
+    like ``DataFrame.to_csv``); ``False`` refuses it, ``True`` replaces it (the
+    command line, like ``cp -i`` answered by ``--force``). A read-only file is refused
+    either way: its mode says someone meant to keep it.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        listed = ", ".join(suffixes[:-1]) + (" or " if len(suffixes) > 1 else "") + suffixes[-1]
+        raise ValueError(f"{name} must end in {listed}; got {path.name!r}")
+    if path.is_dir():
+        raise ValueError(f"{name} {path} is a folder; give a file name ending in {suffixes[0]}")
+    parent = next((p for p in (path.parent, *path.parent.parents) if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise ValueError(f"{name} {path} lies below {parent}, which is a file, not a folder")
+    if parent is not None and not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{name} {path} cannot be written: the folder {parent} is not writable")
+    if path.exists():
+        if not path.stat().st_mode & 0o222 or not os.access(path, os.W_OK):
+            raise ValueError(f"{name} {path} exists and is read-only; choose another name or make it writable")
+        if force is False:
+            raise ValueError(f"{name} {path} exists; pass --force to replace it")
+    return path

@@ -32,7 +32,9 @@ BAD_CALLS = {
     "sweep store is a file": (["sweep", "--n", "4", "--seed", "0", "--out", "{tmp}/x.parquet", "--store",
                                "{tmp}/afile"], "--store .*afile is a file"),
     "sweep n-jobs 0": (["sweep", "--n", "4", "--seed", "0", "--out", "{tmp}/x.parquet", "--n-jobs", "0"],
-                       "n_jobs must be a non-zero integer"),
+                       "--n-jobs must be a non-zero integer"),
+    "sweep out exists": (["sweep", "--n", "4", "--seed", "0", "--out", "{tmp}/old.parquet"],
+                         "--out .*old.parquet exists; pass --force to replace it"),
     "sweep unreachable scheduler": (["sweep", "--n", "4", "--seed", "0", "--out", "{tmp}/x.parquet", "--scheduler",
                                      "tcp://127.0.0.1:9", "--connect-timeout-s", "1"],
                                     "cannot reach the dask scheduler at tcp://127.0.0.1:9"),
@@ -45,6 +47,35 @@ BAD_CALLS = {
     "measure n 0": (["measure", "--n", "0", "--seed", "0", "--out", "{tmp}/m.csv"], "--n must be a positive integer"),
     "measure out xlsx": (["measure", "--n", "4", "--seed", "0", "--out", "{tmp}/m.xlsx"],
                          "--out must end in .csv, .parquet or .pq"),
+    "measure out exists": (["measure", "--n", "4", "--seed", "0", "--out", "{tmp}/old.csv"],
+                           "--out .*old.csv exists; pass --force to replace it"),
+    "measure out read-only, forced": (["measure", "--n", "4", "--seed", "0", "--out", "{tmp}/ro.csv", "--force"],
+                                      "--out .*ro.csv exists and is read-only"),
+    "measure out is a folder": (["measure", "--n", "4", "--seed", "0", "--out", "{tmp}/adir.csv"],
+                                "--out .*adir.csv is a folder"),
+    "measure n-jobs 0": (["measure", "--n", "4", "--seed", "0", "--out", "{tmp}/m.csv", "--n-jobs", "0"],
+                         "--n-jobs must be a non-zero integer"),
+    "diagnose json exists": (["diagnose", "{tmp}/old.csv", "--json", "{tmp}/old.json"],
+                             "--json .*old.json exists; pass --force to replace it"),
+    "diagnose n-boot below the level (.JSON accepted)": (["diagnose", "{tmp}/old.csv", "--json", "{tmp}/r.JSON",
+                                                         "--n-boot", "20"],
+                                                        r"--n-boot must be an integer >= 40 \(with fewer the smallest "
+                                                        r"p-value"),
+    "diagnose n-jobs 0": (["diagnose", "{tmp}/old.csv", "--n-jobs", "0"], "--n-jobs must be a non-zero integer"),
+    "diagnose a folder": (["diagnose", "{tmp}/adir.csv"], "adir.csv is a folder; give a trials file"),
+    "diagnose semicolons": (["diagnose", "{tmp}/semi.csv"], "semi.csv looks semicolon-separated"),
+    "next-trials out exists": (["next-trials", "--start", "--k", "4", "--out", "{tmp}/old.csv"],
+                               "--out .*old.csv exists; pass --force to replace it"),
+    "predict json exists": (["predict", "--image", "{tmp}/none.png", "--kp", "0.5", "--ki", "0", "--kd", "0",
+                             "--json", "{tmp}/old.json"], "--json .*old.json exists; pass --force"),
+    "predict json is a folder": (["predict", "--image", "{tmp}/none.png", "--kp", "0.5", "--ki", "0", "--kd", "0",
+                                  "--json", "{tmp}/adir.json", "--force"], "--json .*adir.json is a folder"),
+    "fix gain named as typed": (["fix", "--ice", "1", "--angle", "10", "--kp", "5", "--ki", "0", "--kd", "0"],
+                                r"--kp must be a finite number in \[0, 2\]; got 5.0"),
+    "fix angle named as typed": (["fix", "--ice", "1", "--angle", "45", "--kp", "0.5", "--ki", "0", "--kd", "0"],
+                                 r"--angle must be a finite number in \[0, 30\]"),
+    "fix n-jobs 0 before the search": (["fix", "--ice", "1", "--angle", "13", "--kp", "0.05", "--ki", "0", "--kd",
+                                        "0", "--verify", "3", "--n-jobs", "0"], "--n-jobs must be a non-zero integer"),
     "data unknown set": (["data", "sweep400", "nope"], "unknown data set\\(s\\) 'nope'; the committed ones are"),
     "model out not .pt": (["model", "--out", "{tmp}/vae.bin"], "--out must end in .pt"),
 }
@@ -54,14 +85,21 @@ BAD_CALLS = {
 def test_a_bad_value_is_one_line_and_a_non_zero_exit_before_any_work(case, tmp_path, capsys):
     argv, message = BAD_CALLS[case]
     (tmp_path / "afile").write_text("a file, not a folder")
-    before = sorted(p.name for p in tmp_path.iterdir())
+    for name in ("old.csv", "old.json", "old.parquet", "ro.csv"):
+        (tmp_path / name).write_text(f"the user's {name}")
+    (tmp_path / "ro.csv").chmod(0o444)
+    (tmp_path / "semi.csv").write_text("ice;angle_deg;kp;ki;kd;success\n1;10;0.5;0;0;1\n")
+    for name in ("adir.csv", "adir.json"):
+        (tmp_path / name).mkdir()
+    before = {p.name: (p.stat().st_mode, p.read_text() if p.is_file() else None) for p in tmp_path.iterdir()}
     status = cli.main([a.format(tmp=tmp_path) for a in argv])
     err = capsys.readouterr().err
     assert status == 2
     assert "Traceback" not in err and err.count("\n") == 1, err
     assert err.startswith(f"attainment-lite {argv[0]}: error: ")
     assert re.search(message, err), err
-    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+    after = {p.name: (p.stat().st_mode, p.read_text() if p.is_file() else None) for p in tmp_path.iterdir()}
+    assert after == before  # nothing written, nothing replaced, no mode changed
 
 
 def test_debug_shows_the_traceback_of_a_user_error():

@@ -129,9 +129,12 @@ def test_next_trials_from_the_command_line_writes_a_plan_and_refuses_bad_input(t
     plan = pd.read_csv(out)
     assert len(plan) == 5 and set(plan["angle_deg"]) <= {5.0, 10.0, 15.0} and "setup" in plan.columns
     assert "5 trials on" in capsys.readouterr().out
-    assert main(["next-trials", "--k", "4", "--out", str(out)]) == 2
+    assert main(["next-trials", "--start", "--k", "5", "--out", str(out)]) == 2  # the plan is kept
+    assert "exists; pass --force to replace it" in capsys.readouterr().err and pd.read_csv(out).equals(plan)
+    fresh = str(tmp_path / "second.csv")
+    assert main(["next-trials", "--k", "4", "--out", fresh]) == 2
     assert "give a measured file, or --start" in capsys.readouterr().err
-    assert main(["next-trials", "--start", "--angles", "5;10", "--out", str(out)]) == 2
+    assert main(["next-trials", "--start", "--angles", "5;10", "--out", fresh]) == 2
     assert "--angles must be comma-separated" in capsys.readouterr().err
     assert main(["next-trials", "--start", "--out", str(tmp_path / "plan.txt")]) == 2
 

@@ -115,7 +115,10 @@ def test_diagnose_prints_the_verdict_and_writes_the_json(tmp_path, monkeypatch, 
     assert data["gain"]["log_loss_gain"] == 0.3 and [m["model"] for m in data["gain"]["models"]] == list(MODELS)
     assert "extension" not in data["gain"]
     assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.json"), "--n-boot", "300",
-                     "--no-gain"]) == 0
+                     "--no-gain"]) == 2  # the first report is kept
+    assert "r.json exists; pass --force" in capsys.readouterr().err
+    assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "r.json"), "--n-boot", "300",
+                     "--no-gain", "--force"]) == 0
     assert json.loads((tmp_path / "r.json").read_text())["gain"] is None and len(calls) == 1
     capsys.readouterr()
     assert cli.main(["diagnose", str(path), "--design-n", "5"]) == 2

@@ -183,7 +183,7 @@ def test_cli_fix_prints_the_fix_and_exits_1_when_there_is_none(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--angle", "42"], "x['angle_deg'] must be a finite number in [0, 30]"),
+    (["--angle", "42"], "--angle must be a finite number in [0, 30]"),
     (["--eta", "1.5"], "eta must be"),
     (["--verify", "0"], "--verify must be"),
     (["--ice", "0.6"], "ice_midpoint"),

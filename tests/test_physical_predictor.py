@@ -267,8 +267,30 @@ def test_read_image_refuses_what_it_cannot_use(tmp_path, make, message):
 def test_read_image_refuses_a_missing_path(tmp_path):
     with pytest.raises(FileNotFoundError, match="no such file"):
         read_image(tmp_path / "nowhere.png")
-    with pytest.raises(FileNotFoundError, match="no such file"):
-        read_image(tmp_path)  # a folder is not a file
+    with pytest.raises(ValueError, match="is a folder; give a picture file"):
+        read_image(tmp_path)
+
+
+def _png_header(path, width, height):
+    """A PNG that declares ``width``×``height`` RGB pixels and holds one empty row: opening reads only the header."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\0"))
+                     + chunk(b"IEND", b""))
+    return path
+
+
+@pytest.mark.parametrize("side", [5000, 9600, 15000], ids=["above the limit", "PIL warns", "PIL refuses"])
+def test_a_huge_image_is_refused_from_its_header_with_the_limit_named(tmp_path, side, recwarn):
+    path = _png_header(tmp_path / "huge.png", side, side)
+    with pytest.raises(ValueError, match=r"has more than 16,777,216 pixels \(4096² at most"):
+        read_image(path)
+    assert not [w for w in recwarn if "DecompressionBomb" in type(w.message).__name__]
 
 
 # ------------------------------------------------------------------------ the predict command
@@ -287,7 +309,8 @@ def test_cli_predict_on_a_rendered_physical_image(tmp_path, capsys):
     assert cli.main(_argv(tmp_path / "ramp.png", "--json", str(out))) == 0
     captured = capsys.readouterr()
     result = json.loads(out.read_text())
-    assert set(result) == JSON_KEYS
+    assert set(result) == JSON_KEYS | {"in_domain", "domain_p", "reconstruction_error"}
+    assert result["in_domain"] is True and result["domain_p"] > 0.05 and "unlike" not in captured.err
     assert result["ice"] == 1 and 0.5 < result["ice_probability"] < 1 and result["ice_value"] >= 0.5
     assert abs(result["angle_deg"] - 13.5) <= 5.0
     low, high = result["angle_interval_deg"]
@@ -299,6 +322,35 @@ def test_cli_predict_on_a_rendered_physical_image(tmp_path, capsys):
     assert f"angle: {result['angle_deg']:.1f}°" in captured.out
     assert ("inside" if result["in_region"] else "outside") + " the attainment region" in captured.out
     assert "Traceback" not in captured.err and "note:" not in captured.err
+
+
+@pytest.mark.parametrize("make", [
+    lambda: np.random.default_rng(0).integers(0, 256, (64, 64, 3), dtype=np.uint8),
+    lambda: np.full((64, 64, 3), 128, np.uint8),
+], ids=["noise", "flat grey"])
+def test_cli_predict_says_when_an_image_is_unlike_the_physical_domain(tmp_path, capsys, make):
+    """The real chain: noise and a flat grey frame reconstruct far worse than any calibration image."""
+    Image.fromarray(make()).save(tmp_path / "odd.png")
+    out = tmp_path / "out.json"
+    assert cli.main(_argv(tmp_path / "odd.png", "--json", str(out))) == 0
+    err = capsys.readouterr().err
+    result = json.loads(out.read_text())
+    assert result["in_domain"] is False and result["domain_p"] == pytest.approx(1 / 33)
+    assert "warning: this image is unlike the 32 physical calibration images" in err and err.count("\n") == 1
+
+
+def test_conformal_p_values_rank_a_score_among_the_calibration_scores(monkeypatch):
+    from attainment_lite.mapping import novelty
+
+    monkeypatch.setattr(novelty, "reconstruction_error", lambda model, images: np.asarray(images, float))
+    check = novelty.ReconstructionNovelty(alpha=0.05).fit(None, np.arange(1.0, 21.0))  # scores 1..20
+    scores, p = check.p_values(np.array([0.5, 10.0, 20.0, 25.0]))
+    assert list(scores) == [0.5, 10.0, 20.0, 25.0]
+    assert p == pytest.approx([21 / 21, 12 / 21, 2 / 21, 1 / 21])
+    with pytest.raises(ValueError, match="at least 20 calibration images"):
+        novelty.ReconstructionNovelty(alpha=0.05).fit(None, np.arange(19.0))
+    with pytest.raises(RuntimeError, match="not fitted"):
+        novelty.ReconstructionNovelty().p_values(np.zeros(1))
 
 
 def test_cli_predict_passes_its_options_and_prints_the_resize_note(tmp_path, capsys, monkeypatch, encoder):

@@ -36,12 +36,29 @@ from scipy import stats
 
 from ..metrics import wilson_interval
 from ..space import AXES
+from ..validation import check_positive_int
 from .emulator import NOMINAL, profile_matrices
-from .evidence import posterior
+from .evidence import ALPHA, posterior
 from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
 from .uncertainty import draw_outcomes, predictive
 
-__all__ = ["DetectionResult", "detect", "discrepancy_cells"]
+__all__ = ["DetectionResult", "detect", "discrepancy_cells", "min_n_boot", "check_n_boot"]
+
+
+def min_n_boot(alpha: float = ALPHA) -> int:
+    """The fewest bootstrap replicates whose smallest p-value, 2 / (n_boot + 1), lies below ``alpha``.
+
+    The test's p-value is twice the smaller of two bootstrap p-values, each at least
+    1 / (n_boot + 1); with fewer replicates no data could ever be called a discrepancy.
+    """
+    return int(np.floor(2.0 / alpha))
+
+
+def check_n_boot(n_boot, name: str = "n_boot") -> int:
+    """``n_boot`` as a count that can reach the test's level :data:`ALPHA`; returned as ``int``."""
+    need = min_n_boot()
+    return check_positive_int(n_boot, name, minimum=need,
+                              why=f"with fewer the smallest p-value, 2/({name} + 1), cannot fall below α = {ALPHA:g}")
 
 #: Cells of the 'where' table: angle and Kp bins (edges), within each ice state.
 ANGLE_EDGES = (0.0, 10.0, 20.0, 30.0)
@@ -115,6 +132,7 @@ def detect(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int =
         ``catalogue_lr_p`` (with an error model: the largest log Bayes factor and its
         e-value p-value; ``catalogue_test`` says which), ``n_trials`` and ``cells`` (a DataFrame).
     """
+    n_boot = check_n_boot(n_boot)
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
     p0 = emulators.nominal_p(X)

@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from ..wording import fixed
+
 __all__ = ["report_text", "report_json", "gain_summary"]
 
 
@@ -80,11 +82,11 @@ def report_text(report: dict) -> str:
     lines.append("candidates (best evidence first):")
     for c in report["candidates"]:
         lines.append(f"  {c['effect']:<16} φ̂ = {c['phi']:.3g} ({c['phi_low']:.3g}–{c['phi_high']:.3g}; nominal "
-                     f"{c['nominal_phi']:.3g}); log-likelihood gain {c['loglik_gain']:.1f} nats, "
-                     f"log Bayes factor {c['log_bf']:.1f}, held-out gain {c['cv_gain']:.1f} nats")
+                     f"{c['nominal_phi']:.3g}); log-likelihood gain {fixed(c['loglik_gain'])} nats, "
+                     f"log Bayes factor {fixed(c['log_bf'])}, held-out gain {fixed(c['cv_gain'])} nats")
     if report.get("other_log_bf") is not None:
         lines.append(f"  {'other':<16} a free-form discrepancy δ(x) on the nominal simulator; "
-                     f"log Bayes factor {report['other_log_bf']:.1f}")
+                     f"log Bayes factor {fixed(report['other_log_bf'])}")
     check = report.get("check")
     if check is not None:
         pv = ", ".join(f"{k.replace('_', ' ')} {v:.3g}" for k, v in check["p_values"].items())
@@ -100,13 +102,13 @@ def report_text(report: dict) -> str:
         if rc["favoured"] is not None:
             fav = next(c for c in rc["candidates"] if c["effect"] == rc["favoured"])
             lines.append(f"  the reasons favour {fav['effect']} (reason log-likelihood gain over nominal "
-                         f"{fav['loglik_gain']:+.1f} nats; {rc['best_effect']} {rc['candidates'][0]['loglik_gain']:+.1f})")
+                         f"{fixed(fav['loglik_gain'], sign=True)} nats; {rc['best_effect']} {fixed(rc['candidates'][0]['loglik_gain'], sign=True)})")
     pair = report.get("pair")
     if pair is not None:
         (a, b), (pa, pb), ((al, ah), (bl, bh)) = pair["effects"], pair["phi"], pair["phi_interval"]
         lines.append(f"two effects at once: {a} = {pa:.3g} ({al:.3g}–{ah:.3g}) with {b} = {pb:.3g} ({bl:.3g}–{bh:.3g}); "
-                     f"log Bayes factor {pair['log_bf_over_single']:+.1f} over the best single effect, "
-                     f"{pair['log_bf_over_next_pair']:+.1f} over {' with '.join(pair['next_pair'])}; fit after p = "
+                     f"log Bayes factor {fixed(pair['log_bf_over_single'], sign=True)} over the best single effect, "
+                     f"{fixed(pair['log_bf_over_next_pair'], sign=True)} over {' with '.join(pair['next_pair'])}; fit after p = "
                      f"{pair['fit_after_p']:.3g} -> {'named' if pair['named'] else 'not named'}")
     g = report.get("gain")
     if g is not None:

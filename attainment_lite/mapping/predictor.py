@@ -14,6 +14,7 @@ ice = 1 predictions). :func:`read_image` loads a user's picture with clear error
 from __future__ import annotations
 
 from pathlib import Path
+import warnings
 
 from PIL import Image, UnidentifiedImageError
 import numpy as np
@@ -24,14 +25,18 @@ from ..space import GAIN_AXES, X_AXES
 from ..validation import check_positive_int, check_probability, check_real, check_seed
 from .domain import physical_set
 from .maps import PhysicalFeatureMap
+from .novelty import ReconstructionNovelty
 
-__all__ = ["PhysicalPredictor", "ICE_READINGS", "read_image", "IMAGE_SIZE", "default_predictor", "CALIBRATION_SEED",
-           "CALIBRATION_K"]
+__all__ = ["PhysicalPredictor", "ICE_READINGS", "read_image", "IMAGE_SIZE", "MAX_IMAGE_PIXELS", "default_predictor",
+           "CALIBRATION_SEED", "CALIBRATION_K"]
 
 ICE_READINGS = ("threshold", "probability")
 IMAGE_SIZE = 64
 _MIN_SIDE = 32
 _MAX_ASPECT_ERROR = 0.1
+#: The largest picture read, in pixels (a 4096² photo; more is refused before it is decoded).
+MAX_IMAGE_SIDE = 4096
+MAX_IMAGE_PIXELS = MAX_IMAGE_SIDE ** 2
 
 
 def read_image(path, *, size: int = IMAGE_SIZE) -> tuple[np.ndarray, str | None]:
@@ -40,16 +45,27 @@ def read_image(path, *, size: int = IMAGE_SIZE) -> tuple[np.ndarray, str | None]
     Refused, with the reason: a file that is not an image, an image that is not RGB
     (greyscale, palette, with an alpha channel: convert it first, so that nothing is
     guessed), one whose sides differ by more than 10 % (the encoder sees a square
-    view; cropping would change the scene), one under 32 pixels a side.
+    view; cropping would change the scene), one under 32 pixels a side, one of more than
+    :data:`MAX_IMAGE_PIXELS` pixels (checked from the header, before decoding).
     """
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"--image {path} is a folder; give a picture file (PNG, JPEG)")
     if not path.is_file():
         raise FileNotFoundError(f"--image {path}: no such file")
+    too_big = ValueError(f"--image {path} has more than {MAX_IMAGE_PIXELS:,} pixels ({MAX_IMAGE_SIDE}² at most; "
+                         f"the encoder sees {size}×{size}): scale it down first")
     try:
-        with Image.open(path) as im:
-            im.load()
-            mode, (w, h) = im.mode, im.size
-            picture = im.copy()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)  # PIL's own limit, raised as ours
+            with Image.open(path) as im:
+                mode, (w, h) = im.mode, im.size  # the header only: nothing decoded yet
+                if w * h > MAX_IMAGE_PIXELS:
+                    raise too_big
+                im.load()
+                picture = im.copy()
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning):
+        raise too_big from None
     except (UnidentifiedImageError, OSError) as err:
         raise ValueError(f"--image {path} is not an image PIL can read ({err})") from None
     if mode != "RGB":
@@ -119,26 +135,36 @@ class PhysicalPredictor:
         (1: no propagation, the mapped angle itself).
     eta : float, default 0.8
     seed : int, default 0
+    novelty : ReconstructionNovelty or None
+        Fitted on the calibration images: each image's reconstruction error and conformal
+        p-value of being like them (``reconstruction_error``, ``domain_p``, ``in_domain``
+        columns); None: no such check.
     """
 
     def __init__(self, encoder_model, feature_map, performance_model, *, ice: str = "threshold",
-                 n_samples: int = 64, eta: float = 0.8, seed: int = 0):
+                 n_samples: int = 64, eta: float = 0.8, seed: int = 0, novelty=None):
         if ice not in ICE_READINGS:
             raise ValueError(f"ice must be one of {ICE_READINGS}; got {ice!r}")
         self.encoder_model, self.feature_map, self.performance_model = encoder_model, feature_map, performance_model
         self.ice, self.eta = ice, check_probability(eta, "eta")
         self.n_samples = check_positive_int(n_samples, "n_samples")
         self.seed = check_seed(seed)
+        self.novelty = novelty
 
     def features(self, images) -> pd.DataFrame:
         """The mapped features of each image, with the angle's 90 % interval (°)."""
         # deferred: imports torch (about 2 s): only the work that needs the encoder pays for it
         from ..features.vae import encode
 
-        out = self.feature_map.transform(encode(self.encoder_model, _check_images(images)))
+        images = _check_images(images)
+        out = self.feature_map.transform(encode(self.encoder_model, images))
         half = 1.6449 * self.feature_map.angle_sd_
         angle = out["angle_deg"].to_numpy()
-        return out.assign(angle_low_deg=np.clip(angle - half, 0.0, 30.0), angle_high_deg=np.clip(angle + half, 0.0, 30.0))
+        out = out.assign(angle_low_deg=np.clip(angle - half, 0.0, 30.0), angle_high_deg=np.clip(angle + half, 0.0, 30.0))
+        if self.novelty is not None:
+            error, p = self.novelty.p_values(images)
+            out = out.assign(reconstruction_error=error, domain_p=p, in_domain=p >= self.novelty.alpha)
+        return out
 
     def predict(self, images, gains) -> pd.DataFrame:
         """One row per image (or per row of gains, for one image): its features, p̂ (averaged over the
@@ -180,7 +206,8 @@ CALIBRATION_K = 32
 def default_predictor(*, method: str = "ridge", k: int = CALIBRATION_K, ice: str = "threshold",
                       n_samples: int = 64, seed: int = 0, progress: bool = False) -> PhysicalPredictor:
     """The book's predictor: the committed VAE and latent choice, a map calibrated on ``k`` labelled
-    physical images of the book's domain (seed :data:`CALIBRATION_SEED`, cached), the reference GP."""
+    physical images of the book's domain (seed :data:`CALIBRATION_SEED`, cached), the reference GP, and
+    the conformal check that an image is like those calibration images."""
     # deferred: imports torch (about 2 s): only the work that needs the encoder pays for it
     from ..features.pretrained import load_pretrained
     # deferred: imports torch (about 2 s): only the work that needs the encoder pays for it
@@ -190,4 +217,5 @@ def default_predictor(*, method: str = "ridge", k: int = CALIBRATION_K, ice: str
     images, factors = physical_set(k, CALIBRATION_SEED, progress=progress)
     choice = meta["choice"]
     fmap = PhysicalFeatureMap(choice["ice"], choice["angle_deg"], method=method).fit(encode(model, images), factors)
-    return PhysicalPredictor(model, fmap, reference_model(), ice=ice, n_samples=n_samples, seed=seed)
+    novelty = ReconstructionNovelty().fit(model, images)
+    return PhysicalPredictor(model, fmap, reference_model(), ice=ice, n_samples=n_samples, seed=seed, novelty=novelty)

@@ -29,7 +29,8 @@ from ..atomic import atomic_write
 from ..sim.effects import Twin
 from ..space import AXES
 from ..trials_table import read_table, validate_trials
-from ..validation import check_positive_int
+from ..validation import check_output_path, check_positive_int
+from ..wording import count
 from .designs import check_in_space, sobol_design
 from .sweep import run_sweep
 
@@ -77,7 +78,7 @@ def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
     if len(table) < min_trials:
-        raise ValueError(f"{source} has {len(table)} trials; at least {min_trials} are needed")
+        raise ValueError(f"{source} has {count(len(table), 'trial')}; at least {min_trials} are needed")
     try:
         check_in_space(table, why=" that the simulator was explored on")
     except ValueError as exc:
@@ -86,7 +87,7 @@ def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS
     successes = int(table["success"].sum())
     if both_outcomes and successes in (0, len(table)):
         only = "successes" if successes else "failures"
-        raise ValueError(f"{source} holds {only} only ({len(table)} trials); comparing it with the simulator "
+        raise ValueError(f"{source} holds {only} only ({count(len(table), 'trial')}); comparing it with the simulator "
                          "needs both outcomes")
     return table
 
@@ -171,24 +172,21 @@ def measure_twin(effects: dict[str, float], n: int, seed: int, *, n_jobs: int = 
 MEASURED_SUFFIXES = (".csv", ".parquet", ".pq")
 
 
-def check_measured_path(path: str | os.PathLike, name: str = "path") -> Path:
-    """``path`` as a measured-data file to write (``.csv``, ``.parquet`` or ``.pq``), checked before any work."""
-    path = Path(path)
-    if path.suffix.lower() not in MEASURED_SUFFIXES:
-        raise ValueError(f"{name} must end in .csv, .parquet or .pq; got {path.name!r}")
-    if path.parent.exists() and not path.parent.is_dir():
-        raise ValueError(f"{name} {path} lies below {path.parent}, which is a file, not a folder")
-    return path
+def check_measured_path(path: str | os.PathLike, name: str = "path", *, force: bool | None = None) -> Path:
+    """``path`` as a measured-data file to write (``.csv``, ``.parquet`` or ``.pq``), checked before any work
+    (``force``: see :func:`~attainment_lite.validation.check_output_path`)."""
+    return check_output_path(path, name, MEASURED_SUFFIXES, force=force)
 
 
 def save_measured(table: pd.DataFrame, path: str | os.PathLike) -> Path:
     """Write a measured table as CSV or Parquet (by suffix), atomically, after checking it.
 
-    The table is validated first (:func:`validate_measured`, any number of trials), so a
+    The table is validated first (:func:`validate_measured`, any number of trials, one
+    outcome only allowed: such a file is legal input to choosing the next trials), so a
     table that would not read back as measured data never replaces a file.
     """
     path = check_measured_path(path)
-    validate_measured(table, min_trials=1, source=path.name)
+    validate_measured(table, min_trials=1, source="the measured table", both_outcomes=False)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_write(path, "wb") as fh:
         table.to_csv(fh, index=False) if path.suffix.lower() == ".csv" else table.to_parquet(fh, index=False)

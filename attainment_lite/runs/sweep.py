@@ -13,7 +13,6 @@ import contextlib
 import hashlib
 import json
 import math
-import numbers
 import os
 from pathlib import Path
 import time
@@ -29,10 +28,11 @@ from ..atomic import TEMP_PREFIX, atomic_write_text
 from ..lazy import LazyModule
 from ..space import AXES
 from ..trials_table import OUTCOME_COLUMNS, TRIALS_SCHEMA, atomic_write_parquet, save_trials, validate_trials
-from ..validation import check_positive_int
+from ..validation import check_n_jobs, check_positive_int
 from .designs import check_design
 from .provenance import utc_timestamp
 from .runner import default_runner, runner_identity
+from .worker_watchdog import exit_with_parent
 
 # Worker processes import this module to run chunks; pandas is loaded only by
 # the functions that build and join tables, so workers never pay for it.
@@ -106,6 +106,12 @@ def _run_chunk(runner: Callable, rows: list[tuple]) -> dict[str, list]:
     return out
 
 
+def _run_chunk_in_worker(runner: Callable, rows: list[tuple], parent_pid: int) -> dict[str, list]:
+    """:func:`_run_chunk` in a local worker that exits if ``parent_pid`` dies (a killed command leaves none)."""
+    exit_with_parent(parent_pid)
+    return _run_chunk(runner, rows)
+
+
 def _chunks(todo: pd.DataFrame, chunk_size: int) -> list[list[tuple]]:
     rows = list(zip(
         todo["trial_id"].tolist(),
@@ -127,7 +133,7 @@ def _execute_local(runner, chunks, n_jobs: int) -> Iterator[dict]:
         return
 
     parallel = Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered", batch_size=1)
-    gen = parallel(delayed(_run_chunk)(runner, chunk) for chunk in chunks)
+    gen = parallel(delayed(_run_chunk_in_worker)(runner, chunk, os.getpid()) for chunk in chunks)
     try:
         yield from gen
     finally:
@@ -228,10 +234,7 @@ def run_sweep(
     if not callable(runner):
         raise TypeError(f"runner must be callable; got {type(runner).__name__}")
     if client is None:
-        if isinstance(n_jobs, bool) or not isinstance(n_jobs, numbers.Integral) or n_jobs == 0:
-            raise ValueError(f"n_jobs must be a non-zero integer (-1 for every core); got {n_jobs!r}")
-
-        n_jobs = int(effective_n_jobs(int(n_jobs)))
+        n_jobs = int(effective_n_jobs(check_n_jobs(n_jobs)))
         n_workers = n_jobs
     else:
         n_workers = max(1, sum(client.nthreads().values()))
