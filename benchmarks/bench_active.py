@@ -25,7 +25,7 @@ from joblib import Parallel, delayed
 from scipy import stats
 from tqdm import tqdm
 
-from attainment_lite.regions.active import ACQUISITIONS, ActiveRegionSampler
+from attainment_lite.regions.active import ACQUISITIONS, REGION_MODEL, ActiveRegionSampler
 from attainment_lite.regions.active_evaluation import active_curve, on_boundary, scoring_grid, sobol_curve
 from attainment_lite.regions.reference_model import dense_reference_model
 from attainment_lite.runs.designs import sobol_design
@@ -40,7 +40,7 @@ OTHER_ACQUISITIONS = ("straddle", "global_sur")
 SOBOL_N = 400
 ACTIVE_BUDGET = 60 if QUICK else 160      # an active design's trials (the ratio is measurable up to 0.4)
 CHECKPOINTS = (30, 50, 100, 150, 200, 300, 400)
-MODEL = {"posterior": "ep"}               # the same GP for every design: the sampler's
+MODEL = REGION_MODEL                      # the same GP for every design: the sampler's
 
 
 def _interval(values) -> tuple[float, float, float]:

@@ -478,3 +478,26 @@ def test_the_joint_latent_covariance_agrees_with_the_marginal_variances_and_roun
     assert np.all(np.linalg.eigvalsh(cov) > -1e-8)
     back = PerformanceModel.from_laplace_arrays(model.laplace_arrays(), seed=0)
     assert np.array_equal(back.predict_success(X), model.predict_success(X))
+
+
+def test_a_lengthscale_prior_keeps_an_axis_the_data_barely_show_off_the_bound():
+    """Outcomes that depend on the angle alone: the evidence sends the other length-scales to the bound (50
+    design ranges); a prior N(0, 0.5²) on the log length-scales holds them near one range, and the
+    evidence reported is the evidence itself, at most the unpenalised optimum's."""
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.integers(0, 2, 80), rng.uniform(0, 30, 80), rng.uniform(0.01, 2, 80),
+                         rng.uniform(0, 0.05, 80), rng.uniform(0, 0.01, 80)])
+    y = rng.random(80) < special.expit(0.5 * (15.0 - X[:, 1]))
+    free = PerformanceModel(seed=0).fit(X, y)
+    held = PerformanceModel(seed=0, lengthscale_prior=(0.0, 0.5)).fit(X, y)
+    assert free._ls_scaled.max() > 40
+    assert held._ls_scaled.max() < 10 and held._ls_scaled.min() > 0.05
+    assert held.log_marginal_likelihood_ <= free.log_marginal_likelihood_ + 1e-6
+
+
+@pytest.mark.parametrize("prior, message", [((0.0,), r"lengthscale_prior must be \(mean, sd\)"),
+                                            ((0.0, 0.0), "lengthscale_prior sd must be"),
+                                            ((float("nan"), 1.0), "lengthscale_prior mean must be")])
+def test_a_bad_lengthscale_prior_is_named(prior, message, sweep400):
+    with pytest.raises(ValueError, match=message):
+        PerformanceModel(lengthscale_prior=prior).fit(sweep400[list(AXES)], sweep400["success"])

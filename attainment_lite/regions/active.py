@@ -6,11 +6,17 @@ from a small Sobol set, fit the GP performance model, pick the next batch of q p
 an acquisition for the latent level set {f(x) ≥ Φ⁻¹(η)} (p = Φ(f)), run them, refit, and
 stop when the model's own uncertainty about the region is small.
 
-The model is the book's :class:`PerformanceModel` with ``posterior="ep"``: the kernel by the
-Laplace marginal likelihood, the latent posterior by expectation propagation. With the
-Laplace posterior a confidently right trial leaves the variance at the prior's, so an
-acquisition that reads the variance keeps asking for the same corner: on one seed (3)
-straddle's F1 stayed at 0.81 from 50 trials to 100; with EP it reached 0.96 by 70.
+The model is the book's :class:`PerformanceModel` with :data:`REGION_MODEL`: the kernel by the
+Laplace marginal likelihood times a normal prior on the log length-scales, the latent
+posterior by expectation propagation. With the Laplace posterior a confidently right
+trial leaves the variance at the prior's, so an acquisition that reads the variance keeps
+asking for the same corner: on one seed (3) straddle's F1 stayed at 0.81 from 50 trials to
+100; with EP it reached 0.96 by 70. With the evidence alone, on trials an acquisition
+chose, a length-scale can run to its bound: refitted on four saved runs of 120 trials
+(straddle and GlobalSUR, seeds 0 and 1), the Kp length-scale at 50 design ranges (Kp read
+as irrelevant) or the angle's at 0.02 gave F1 0.48–0.75 at 10 of 40 sizes; with the prior
+N(0, 1.5²) on the log length-scales the lowest was 0.79 and the mean rose from 0.90 to
+0.93 (measured before the bench, on those runs only).
 
 Acquisitions (all on that GP):
 
@@ -60,13 +66,15 @@ from ..validation import check_positive_int, check_probability, check_real, chec
 from .expectation_propagation import probit_tilted_moments
 from .performance_model import LAPLACE_MAX_N, PerformanceModel
 
-__all__ = ["ACQUISITIONS", "ActiveRegionSampler", "RegionUncertainty", "acquisition_scores", "allowed_angles",
-           "fit_region_model", "region_uncertainty"]
+__all__ = ["ACQUISITIONS", "REGION_MODEL", "ActiveRegionSampler", "RegionUncertainty", "acquisition_scores",
+           "allowed_angles", "fit_region_model", "region_uncertainty"]
 
 #: The acquisitions :class:`ActiveRegionSampler` knows, by name.
 ACQUISITIONS = ("straddle", "global_sur", "eavc")
 _STRADDLE_KAPPA = 1.96  # Bryan et al.'s 95 % multiplier
 _LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
+#: The GP every design of the region is fitted with (the sampler's, and Sobol's when they are compared).
+REGION_MODEL = {"posterior": "ep", "lengthscale_prior": (0.0, 1.5)}
 
 
 def _tilted_moments(mu: np.ndarray, var: np.ndarray):
@@ -304,7 +312,7 @@ class ActiveRegionSampler:
                              f"told {len(table)}")
         self.trials_ = table.reset_index(drop=True)
         t0 = time.perf_counter()
-        model = fit_region_model(self.trials_, seed=self.seed, posterior="ep")
+        model = fit_region_model(self.trials_, seed=self.seed, **REGION_MODEL)
         fit_s = time.perf_counter() - t0
         if model is not None:
             self.model_ = model

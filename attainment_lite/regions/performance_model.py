@@ -505,6 +505,15 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         propagation's (:mod:`attainment_lite.regions.expectation_propagation`), which
         lets a confidently right trial narrow f where Laplace ignores it. Active
         sampling, which reads the posterior variance, uses ``"ep"``.
+    lengthscale_prior : (float, float) or None, default None
+        ``(mean, sd)`` of a normal prior on each log length-scale of the inputs scaled
+        to their design ranges: the Laplace path's kernel then maximises the evidence
+        times this prior (MAP-II, as AEPsych and BoTorch put priors on their
+        length-scales) instead of the evidence alone. On few trials chosen by an
+        acquisition, the evidence alone can send a length-scale to its bound (an axis
+        that matters read as irrelevant) or to a sliver; ``(0, 1.5)`` -- a median of one
+        design range, 95 % within 0.05 to 19 of them -- keeps both away (active
+        sampling's model uses it). None: the evidence alone, within the bounds.
 
     Attributes
     ----------
@@ -522,7 +531,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
     def __init__(self, likelihood: str = "bernoulli", *, n_inducing: int | None = None,
                  batch_size: int | None = None, n_iter: int | None = None,
                  learning_rate: float | None = None, seed: int = 0, progress: bool = False,
-                 prior_mean=None, kernel_of=None, posterior: str = "laplace"):
+                 prior_mean=None, kernel_of=None, posterior: str = "laplace", lengthscale_prior=None):
         self.likelihood = likelihood
         self.n_inducing = n_inducing
         self.batch_size = batch_size
@@ -533,6 +542,7 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         self.prior_mean = prior_mean
         self.kernel_of = kernel_of
         self.posterior = posterior
+        self.lengthscale_prior = lengthscale_prior
 
     # -- fitting -----------------------------------------------------------
 
@@ -549,6 +559,13 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 check_positive_int(v, name, why="or None")
         if self.posterior not in ("laplace", "ep"):
             raise ValueError(f"posterior must be 'laplace' or 'ep'; got {self.posterior!r}")
+        if self.lengthscale_prior is not None:
+            prior = self.lengthscale_prior
+            if not isinstance(prior, (tuple, list)) or len(prior) != 2:
+                raise ValueError(f"lengthscale_prior must be (mean, sd) of the log length-scales, or None; "
+                                 f"got {prior!r}")
+            check_real(prior[0], "lengthscale_prior mean")
+            check_real(prior[1], "lengthscale_prior sd", low=0.0, low_open=True)
         if self.learning_rate is not None:
             check_real(self.learning_rate, "learning_rate", low=0.0, low_open=True, hint="(or None for the default)")
         Xa = _check_X(X, hint="a model is fitted on observed ice; threshold a probability of ice first "
@@ -627,6 +644,16 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         lap = _Laplace(Z, ys, mean)
         theta0 = np.array([math.log(4.0)] + [math.log(0.5)] * len(AXES))
         bounds = [_LOG_OS_BOUNDS] + [_LOG_LS_BOUNDS] * len(AXES)
+        objective = lap.objective
+        if self.lengthscale_prior is not None:
+            mu, sd = (float(v) for v in self.lengthscale_prior)
+
+            def objective(theta):  # -log q(y | θ) - log p(θ): the normal prior on the log length-scales
+                value, grad = lap.objective(theta)
+                t = theta[1:]
+                grad = grad.copy()
+                grad[1:] += (t - mu) / sd ** 2
+                return value + float(np.sum((t - mu) ** 2)) / (2 * sd ** 2), grad
         bar = _progress_bar(self.progress, max_iter, "laplace L-BFGS")
         callback = (lambda _x: bar.update(1)) if bar is not None else None
         # Small matrices factor faster on one BLAS thread than on two (thread hand-off
@@ -639,11 +666,13 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
             limit = contextlib.nullcontext()
         try:
             with limit:
-                res = optimize.minimize(lap.objective, theta0, jac=True, method="L-BFGS-B", bounds=bounds,
+                res = optimize.minimize(objective, theta0, jac=True, method="L-BFGS-B", bounds=bounds,
                                         callback=callback,
                                         options={"maxiter": max_iter, "ftol": 1e-7, "gtol": 1e-4})
                 if not np.array_equal(lap._last["theta"], res.x):
                     lap.objective(res.x)
+                if self.lengthscale_prior is not None:  # the evidence itself, without the prior's term
+                    res.fun = float(lap.objective(res.x)[0])
         finally:
             if bar is not None:
                 bar.close()
