@@ -648,12 +648,14 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
         if self.lengthscale_prior is not None:
             mu, sd = (float(v) for v in self.lengthscale_prior)
 
-            def objective(theta):  # -log q(y | θ) - log p(θ): the normal prior on the log length-scales
+            def penalised(theta):  # -log q(y | θ) - log p(θ): the normal prior on the log length-scales
                 value, grad = lap.objective(theta)
                 t = theta[1:]
                 grad = grad.copy()
                 grad[1:] += (t - mu) / sd ** 2
                 return value + float(np.sum((t - mu) ** 2)) / (2 * sd ** 2), grad
+
+            objective = penalised
         bar = _progress_bar(self.progress, max_iter, "laplace L-BFGS")
         callback = (lambda _x: bar.update(1)) if bar is not None else None
         # Small matrices factor faster on one BLAS thread than on two (thread hand-off
