@@ -36,9 +36,11 @@ browser:
 
 # The whole book: every chapter executed at full size by papermill in the order of _toc.yml
 # (the scorecard reads the chapters before it), then the HTML from the executed notebooks;
-# fails on any cell error or Sphinx warning. `make book CHAPTER=mapping` re-executes one.
+# fails on any cell error or Sphinx warning. A chapter whose inputs (its source, the package,
+# data/, the pins, what it reads) are unchanged since its last run is reused, and an unchanged
+# book is not rebuilt. `make book CHAPTER=mapping` re-executes one; `make book ALL=1` all.
 book: venv vendor
-	$(BIN)/python -m attainment_lite.booktools.build $(if $(CHAPTER),--chapter $(CHAPTER))
+	$(BIN)/python -m attainment_lite.booktools.build $(if $(CHAPTER),--chapter $(CHAPTER)) $(if $(ALL),--all)
 
 # Unit tests, then every chapter of _toc.yml via papermill at CI sizes, then the
 # HTML book from those notebooks, then every page in headless Chromium.

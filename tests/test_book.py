@@ -79,6 +79,15 @@ _READER_CHECKS = """() => {
   for (const td of document.querySelectorAll("table td")) {
     if (/^\\s*[+-]?nan\\s*$/i.test(td.innerText)) { problems.push("a table cell reads " + td.innerText.trim()); break; }
   }
+  for (const img of document.querySelectorAll("main img")) {
+    const alt = (img.getAttribute("alt") || "").trim();
+    if (!alt || /\.(png|svg|jpe?g)$/i.test(alt) || alt.includes("/")) {
+      problems.push("an image's alt text is not words: " + JSON.stringify(alt)); break;
+    }
+  }
+  for (const p of document.querySelectorAll("main p, main li")) {
+    if (p.innerText.includes("{glue:")) { problems.push("a raw glue role is on the page"); break; }
+  }
   for (const img of document.querySelectorAll(".cell_output img")) {
     const shown = img.getBoundingClientRect().width;
     if (img.naturalWidth > 0 && shown > 0 && shown < 0.5 * img.naturalWidth) {
@@ -157,4 +166,13 @@ def test_the_scorecard_page_shows_every_claim_with_its_verdict(built_book, serve
         assert "agree independently" in text and "agree by construction" in text
         page.add_style_tag(content=".skip-link, .bd-header, .header-article { display: none !important; }")
         table.screenshot(path=str(SCREENSHOTS / "scorecard_table.png"))
+        # On a phone every row stacks into a card: each verdict lies inside the screen, labelled.
+        phone = browser.new_page(viewport={"width": 390, "height": 844})
+        phone.goto(f"{served}/book/reproduction.html", wait_until="networkidle")
+        cells = phone.locator("table.scorecard tbody tr td:nth-child(2)")
+        for i in range(cells.count()):
+            box = cells.nth(i).bounding_box()
+            assert box is not None and box["x"] >= 0 and box["x"] + box["width"] <= 390 + 1, f"row {i}: {box}"
+            assert cells.nth(i).get_attribute("data-label") == "verdict"
+        phone.screenshot(path=str(SCREENSHOTS / "scorecard_390px.png"), full_page=True)
         browser.close()

@@ -144,3 +144,34 @@ def test_only_the_scorecard_reads_other_chapters_and_a_bad_flag_is_refused(tmp_p
     chapter = _write(tmp_path / "ch.md", HEADER.replace("kernelspec:", "reads_chapters: maybe\nkernelspec:") + "# Ch\n")
     with pytest.raises(booktools.BookError, match="reads_chapters must be true or false"):
         booktools.reads_other_chapters(booktools.read_chapter(chapter))
+
+
+def _glued_notebook():
+    from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
+
+    def glue(name, text):
+        return new_output("display_data", data={"text/plain": text},
+                          metadata={"scrapbook": {"name": name, "mime_prefix": ""}})
+
+    injected = new_code_cell("n = 10", metadata={"tags": ["injected-parameters"]})
+    work = new_code_cell("work()", outputs=[
+        new_output("stream", name="stderr", text="sweep:  40%|████      | 4/10 [00:01<00:02]\r"),
+        new_output("stream", name="stdout", text="4 trials\n"),
+        glue("named_effect", "'angle_bias'"), glue("share", "0.8731"), glue("n_trials", "150")])
+    text = new_markdown_cell("Named {glue:text}`named_effect` in {glue:text}`share:.1%` of "
+                             "{glue:text}`n_trials` trials; {glue:text}`never_glued` stays.")
+    return new_notebook(cells=[injected, work, text])
+
+
+def test_the_downloaded_notebook_reads_right_in_plain_jupyter():
+    """Glue rendered into the text as the page shows it, no frozen progress bar, the injected sizes folded."""
+    from attainment_lite.booktools.download import reader_notebook
+
+    nb = _glued_notebook()
+    out = reader_notebook(nb, note="*executed for the pages*")
+    assert out.cells[0].source == "*executed for the pages*"
+    injected, work, text = out.cells[1:]
+    assert "hide-cell" in injected.metadata["tags"] and injected.metadata["jupyter"]["source_hidden"]
+    assert text.source == ("Named angle_bias in 87.3% of 150 trials; {glue:text}`never_glued` stays.")
+    assert [o.get("name") for o in work.outputs if o.output_type == "stream"] == ["stdout"]
+    assert len(nb.cells) == 3 and "{glue:text}`share:.1%`" in nb.cells[2].source  # the input is untouched

@@ -5,7 +5,9 @@
 - :mod:`~attainment_lite.booktools.claims`: the numbers a chapter states, glued into
   its prose and checked by its test;
 - :mod:`~attainment_lite.booktools.scorecard`: the paper's claims beside the chapters' numbers;
-- :mod:`~attainment_lite.booktools.build`: ``make book`` (every chapter at full size, then the HTML);
+- :mod:`~attainment_lite.booktools.build`: ``make book`` (every stale chapter at full size, then the HTML);
+- :mod:`~attainment_lite.booktools.cache`: the keys that say which executed chapters are still fresh;
+- :mod:`~attainment_lite.booktools.download`: the executed chapter as a reader downloads it;
 - :mod:`~attainment_lite.booktools.diagrams`: the book map drawn in the intro;
 - :mod:`~attainment_lite.booktools.tables`: numbers in tables as a reader reads them;
 - :mod:`~attainment_lite.booktools.sphinx_ext`: a Sphinx extension for the HTML build.

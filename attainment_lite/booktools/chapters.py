@@ -175,6 +175,13 @@ def execute_chapter(
     return nbformat.read(str(out_path), as_version=4)
 
 
+#: The first cell of every staged (and downloadable) chapter notebook.
+READER_NOTE = ("*This is a chapter of the attainment-lite book as it was executed for these pages: its outputs, and "
+               "the numbers written into its text, come from that run. To run it again, open it from the "
+               "repository's `book/` folder with the package installed (`make venv`); its first code cell, "
+               "tagged `parameters`, holds the sizes.*")
+
+
 def stage_executed_book(root: Path | str, executed: dict[Path, Path], stage_dir: Path | str) -> Path:
     """Lay out a copy of the book whose chapters are the executed notebooks.
 
@@ -182,6 +189,11 @@ def stage_executed_book(root: Path | str, executed: dict[Path, Path], stage_dir:
     executed ``.ipynb``. The staged ``_config.yml`` turns execution off, so the HTML
     shows exactly the outputs the tests checked.
     """
+    # deferred: the notebook tools cost seconds at import
+    import nbformat
+
+    from .download import reader_notebook
+
     root = Path(root)
     stage = Path(stage_dir)
     if stage.exists():
@@ -202,7 +214,9 @@ def stage_executed_book(root: Path | str, executed: dict[Path, Path], stage_dir:
         rel = rel.relative_to(root) if rel.is_absolute() else rel
         target = stage / rel.with_suffix(".ipynb")
         target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(notebook, target)
+        # The page and its download are one notebook: glue rendered into the text, no frozen
+        # progress bars, papermill's injected sizes folded away.
+        nbformat.write(reader_notebook(nbformat.read(str(notebook), as_version=4), note=READER_NOTE), str(target))
     config = yaml.safe_load((root / "_config.yml").read_text())
     config.setdefault("execute", {})["execute_notebooks"] = "off"
     (stage / "_config.yml").write_text(yaml.safe_dump(config, sort_keys=False))

@@ -10,6 +10,10 @@ included, which opens in Jupyter without jupytext) from the page's download menu
 sphinx-book-theme adds that button only for pages built from notebooks or when
 launch buttons are configured; for the book's MyST-markdown chapters this hook
 copies the executed notebook next to the page sources and tells the theme.
+
+And it adds the book's stylesheet (``static/attainment.css``): the scorecard's rows
+stack into cards on a phone, and wide output tables scroll inside their cell; and it
+gives every image an alt text in words (its figure's caption) instead of its file path.
 """
 
 from __future__ import annotations
@@ -52,7 +56,39 @@ def _offer_executed_notebook(app, pagename, templatename, context, doctree):
     context["ipynb_source"] = f"{pagename}.ipynb"
 
 
+#: The book's own stylesheet (tables on phones), shipped with the package.
+STATIC = Path(__file__).with_name("static")
+
+
+def _add_stylesheet(app):
+    app.config.html_static_path.append(str(STATIC))
+    app.add_css_file("attainment.css")
+
+
+def _alt_text(app, doctree, docname):
+    """Every image gets words for its alt text: its figure's caption, else what it is and where.
+
+    myst-nb gives a code cell's picture its file path as ``alt`` (which a screen reader
+    reads out); a figure's caption says what it shows.
+    """
+    from docutils import nodes
+
+    title = next(iter(doctree.findall(nodes.title)), None)
+    chapter = title.astext() if title is not None else docname
+    for image in doctree.findall(nodes.image):
+        alt = image.get("alt", "")
+        if alt and alt != image.get("uri") and "/" not in alt and not alt.endswith((".png", ".svg", ".jpg")):
+            continue  # the author's own words
+        figure = image.parent if isinstance(image.parent, nodes.figure) else None
+        if figure is None and image.parent is not None and isinstance(image.parent.parent, nodes.figure):
+            figure = image.parent.parent
+        caption = next(iter(figure.findall(nodes.caption)), None) if figure is not None else None
+        image["alt"] = caption.astext() if caption is not None else f"A figure computed in the chapter '{chapter}'"
+
+
 def setup(app):
+    app.connect("builder-inited", _add_stylesheet)
+    app.connect("doctree-resolved", _alt_text)
     app.connect("html-page-context", _drop_duplicate_scripts, priority=900)
     # before sphinx-book-theme's header buttons (priority 501), which read ``ipynb_source``
     app.connect("html-page-context", _offer_executed_notebook, priority=400)
