@@ -85,13 +85,14 @@ def plot_mi_matrix(mi, ax=None, chosen: dict | None = None):
     # deferred: pyplot costs about 0.7 s at import
     from matplotlib.patches import Rectangle
 
-    ax = axes_or_new(ax, figsize=(0.9 * mi.shape[1] + 1.8, 0.28 * mi.shape[0] + 1.0))
+    # cells large enough for 9-point numbers: a reader reads them at the page's size
+    ax = axes_or_new(ax, figsize=(1.2 * mi.shape[1] + 2.0, 0.42 * mi.shape[0] + 1.2))
     im = ax.imshow(mi.to_numpy(), cmap="cividis", vmin=0, vmax=1, aspect="auto")
-    ax.set_xticks(range(mi.shape[1]), list(mi.columns), rotation=30, ha="right", fontsize=8)
-    ax.set_yticks(range(mi.shape[0]), [f"z{i}" for i in mi.index], fontsize=7)
+    ax.set_xticks(range(mi.shape[1]), list(mi.columns), rotation=30, ha="right", fontsize=10)
+    ax.set_yticks(range(mi.shape[0]), [f"z{i}" for i in mi.index], fontsize=9)
     for (i, j), v in np.ndenumerate(mi.to_numpy()):
         if v >= 0.05:
-            ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6, color="black" if v > 0.5 else "white")
+            ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=9, color="black" if v > 0.5 else "white")
     for factor, latent in (chosen or {}).items():
         if latent is not None and factor in mi.columns and latent in mi.index:
             ax.add_patch(Rectangle((list(mi.columns).index(factor) - 0.5, list(mi.index).index(latent) - 0.5), 1, 1,
