@@ -35,7 +35,7 @@ def test_the_pairs_probability_adds_the_effects_probit_shifts(emulators):
 def test_two_hidden_effects_are_named_as_the_pair_with_both_values_in_their_intervals(emulators):
     truth = {"steep": 3.0, "slip": 2.5}
     report = explain(draw_measured(400, seed=31, shifts=truth), emulators, n_boot=500, seed=0)
-    assert report["verdict"] == "unexplained" and report["effect"] is None, report["reason"]  # no single name
+    assert report["verdict"] == "explained_by_pair" and report["effect"] is None, report["reason"]  # no single name
     pair = report["pair"]
     assert pair["named"], pair["reason"]
     assert set(pair["effects"]) == set(truth) and report["reason"].startswith("no single catalogued effect")

@@ -114,7 +114,8 @@ ROWS: tuple[Row, ...] = (
         "recipe check", "disagrees", "this book fits exactly 400 on purpose, which is not the paper's 'more than "
         "400' (the committed 2048-trial sweep is there for larger fits)", fmt="{:.0f}"),
     Row("Ice shrinks the region (lower success on ice; tested from 10° on, the book's choice)", "shown in its region figures", "claim 1", "simulation",
-        "ice_bins_violating", "== 0", "independent", "agrees", fmt="{:.0f}", unit=" bins against"),
+        "ice_bins_violating", "== 0", "independent", "agrees", fmt="{:.0f}",
+        unit=" angle bins where ice does not lower success (one-sided Fisher test)"),
     Row("A Kp band without ice: too little Kp fails", "shown in its region figures", "claim 2", "simulation",
         "kp_band_p_low", "< 0.01", "by construction", "agrees", "the low end rests on the torque limit: " + _BUILT,
         fmt="{:.2g}", unit=" (p, lowest Kp bin)"),

@@ -32,8 +32,10 @@ predictive check with φ refitted in every replicate, on success, cells of X and
 reasons). Otherwise it says so: ``no_discrepancy`` (detection finds none), ``ambiguous``
 (the candidates within the margin of the best, with the points of X where their
 predictions differ most, or the best and ``"other"`` when δ explains the trials as
-well), or ``unexplained`` (a discrepancy that no candidate explains, that δ explains
-by the margin better, or that remains after the best one is added).
+well), ``unexplained`` (a discrepancy that no candidate explains, that δ explains
+by the margin better, or that remains after the best one is added), or
+``explained_by_pair`` (no single effect explains it, and two at once do, by the pairs'
+margins).
 
 What a name means: the catalogued effect that reproduces the measured outcomes. A
 cause outside the catalogue with the same signature in success can be named as that
@@ -68,7 +70,7 @@ __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "name
 #: The name of the explicit "other" explanation (:mod:`~attainment_lite.discrepancy.other`) where verdicts list it.
 OTHER = "other"
 #: Every verdict :func:`explain` returns.
-VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained")
+VERDICTS = ("no_discrepancy", "explained", "ambiguous", "unexplained", "explained_by_pair")
 _CREDIBLE = 0.90
 def _cv_gain(y: np.ndarray, P: np.ndarray, p0: np.ndarray, k: int, seed: int) -> float:
     """k-fold held-out log-likelihood gain over the nominal model, φ fitted on the other folds."""
@@ -191,7 +193,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         ``reason_check`` (:func:`~attainment_lite.discrepancy.reasons.reason_check` of the failures'
         reasons at the candidates' φ̂, given ``reasons`` and a reason column; None otherwise) and
         ``pair`` (:func:`~attainment_lite.discrepancy.pairs.explain_pair`'s result when pairs were
-        tried, None otherwise; a named pair makes the verdict ``unexplained`` -- no *single* effect
+        tried, None otherwise; a named pair makes the verdict ``explained_by_pair`` -- no *single* effect
         explains the trials, a single name is withdrawn -- and leads its reason), and ``named``
         (:func:`named_cause`: what the diagnosis names). The verdict reads success only.
     """
@@ -283,8 +285,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                             seed=seed + 3, credible=credible)
         report["pair"] = pair
         if pair["named"]:  # a single name, if any, is withdrawn: one effect does not explain the trials
-            report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, ambiguous_between=None,
-                          separating_points=None,
+            report.update(verdict="explained_by_pair", effect=None, phi=None, phi_interval=None,
+                          ambiguous_between=None, separating_points=None,
                           reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
     report["named"] = named_cause(report)
     return report
@@ -312,7 +314,7 @@ def named_cause(report: dict):
     if report["verdict"] == "explained":
         return report["effect"]
     pair = report.get("pair")
-    if pair is not None and pair["named"]:
+    if report["verdict"] == "explained_by_pair" or (pair is not None and pair["named"]):
         return list(pair["effects"])
     return None
 
