@@ -268,9 +268,10 @@ def _fix(args) -> int:
     from .space import X_AXES
     from .validation import check_n_jobs, check_positive_int, check_real
 
-    flags = {"ice": "--ice", "angle_deg": "--angle", "kp": "--kp", "ki": "--ki", "kd": "--kd"}
-    point = {}
-    for name, flag in flags.items():  # the point inside the space's limits, named as typed, before the model loads
+    # The angle and gains inside the space's limits, named as typed, before the model loads; ice may be
+    # a continuous reading (with --ice-midpoint), which the fix itself checks.
+    point = {"ice": args.ice}
+    for name, flag in {"angle_deg": "--angle", "kp": "--kp", "ki": "--ki", "kd": "--kd"}.items():
         spec = X_AXES[name]
         point[name] = check_real(getattr(args, name), flag, low=spec.low, high=spec.high, hint=spec.hint)
     if args.verify is not None:
