@@ -33,8 +33,10 @@ from attainment_lite.runs.sweep import run_sweep
 
 QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
 ETA = 0.8
-OTHER_ETAS = (0.5, 0.95)
-N_SEEDS = 3 if QUICK else 20              # seeds of Sobol and of each acquisition at η = 0.8
+#: ATTAINMENT_BENCH_ACTIVE_OTHER_ETAS="" runs η = 0.8 only; ATTAINMENT_BENCH_ACTIVE_SEEDS=10 fewer seeds (a
+#: shorter run on a shared machine: the figures then carry their own n_seeds and wider intervals).
+OTHER_ETAS = tuple(float(v) for v in os.environ.get("ATTAINMENT_BENCH_ACTIVE_OTHER_ETAS", "0.5,0.95").split(",") if v)
+N_SEEDS = 3 if QUICK else int(os.environ.get("ATTAINMENT_BENCH_ACTIVE_SEEDS", "20"))  # Sobol and each acquisition at η = 0.8
 N_SEEDS_OTHER = 2 if QUICK else 5         # seeds of each acquisition at the other levels
 OTHER_ACQUISITIONS = ("straddle", "global_sur")
 SOBOL_N = 400
