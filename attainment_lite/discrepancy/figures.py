@@ -74,6 +74,10 @@ def plot_discrepancy_cells(cells: pd.DataFrame, axes=None):
     return axes
 
 
+#: How far below each panel's best a likelihood profile's axis reaches (nats).
+PROFILE_DEPTH_NATS = 25.0
+
+
 def plot_likelihood_profiles(profiles: pd.DataFrame, candidates: pd.DataFrame, axes=None):
     """Each effect's log-likelihood gain over the nominal simulator against φ, with φ̂ and its interval.
 
@@ -82,11 +86,15 @@ def plot_likelihood_profiles(profiles: pd.DataFrame, candidates: pd.DataFrame, a
     """
     effects = list(candidates["effect"])
     if axes is None:
-        axes = _panel_grid(len(effects), sharey=True)
+        axes = _panel_grid(len(effects), sharey=False)
     best = candidates["log_bf"].idxmax()
     for ax, row in zip(axes, candidates.itertuples()):
         own = profiles[profiles["effect"] == row.effect]
         ax.plot(own["phi"], own["loglik_gain"], color=OKABE_ITO["blue"], lw=2)
+        # each panel's axis from PROFILE_DEPTH_NATS below its best: a profile that plunges far from φ̂
+        # would otherwise squash the few nats in which the candidates differ
+        top = max(float(own["loglik_gain"].max()), 0.0)
+        ax.set_ylim(top - PROFILE_DEPTH_NATS, top + 0.1 * PROFILE_DEPTH_NATS)
         ax.axvspan(row.phi_low, row.phi_high, color=OKABE_ITO["sky"], alpha=0.3, lw=0)
         ax.axvline(row.nominal_phi, color=OKABE_ITO["black"], ls="--", lw=1)
         ax.axhline(0, color="0.6", lw=0.8)
@@ -139,7 +147,7 @@ def plot_model_scores(table: pd.DataFrame, ax=None):
         colour = _MODEL_COLOURS.get(row.model, OKABE_ITO["black"])
         ax.errorbar(row.log_loss, yi, xerr=[[row.log_loss - row.log_loss_low], [row.log_loss_high - row.log_loss]],
                     fmt="o", color=colour, capsize=4)
-    ax.set_yticks(y, table["model"])
+    ax.set_yticks(y, [str(m).replace("_", " ") for m in table["model"]])
     ax.set_xlabel("held-out log-loss per trial (nats; lower is better)")
     ax.set_xlim(left=0)
     return ax
