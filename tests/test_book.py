@@ -81,7 +81,7 @@ _READER_CHECKS = """() => {
   }
   for (const img of document.querySelectorAll("main img")) {
     const alt = (img.getAttribute("alt") || "").trim();
-    if (!alt || /\.(png|svg|jpe?g)$/i.test(alt) || alt.includes("/")) {
+    if (!alt || (!/\s/.test(alt) && (/\.(png|svg|jpe?g)$/i.test(alt) || alt.includes("/")))) {  // a path
       problems.push("an image's alt text is not words: " + JSON.stringify(alt)); break;
     }
   }

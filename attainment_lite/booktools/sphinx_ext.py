@@ -76,8 +76,9 @@ def _alt_text(app, doctree, docname):
     title = next(iter(doctree.findall(nodes.title)), None)
     chapter = title.astext() if title is not None else docname
     for image in doctree.findall(nodes.image):
-        alt = image.get("alt", "")
-        if alt and alt != image.get("uri") and "/" not in alt and not alt.endswith((".png", ".svg", ".jpg")):
+        alt = image.get("alt", "").strip()
+        looks_like_a_path = not any(c.isspace() for c in alt) and ("/" in alt or alt.endswith((".png", ".svg", ".jpg")))
+        if alt and alt != image.get("uri") and not looks_like_a_path:
             continue  # the author's own words
         figure = image.parent if isinstance(image.parent, nodes.figure) else None
         if figure is None and image.parent is not None and isinstance(image.parent.parent, nodes.figure):
