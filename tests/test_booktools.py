@@ -158,9 +158,10 @@ def _glued_notebook():
         new_output("stream", name="stderr", text="sweep:  40%|████      | 4/10 [00:01<00:02]\r"),
         new_output("stream", name="stdout", text="4 trials\n"),
         glue("named_effect", "'angle_bias'"), glue("share", "0.8731"), glue("n_trials", "150")])
+    title = new_markdown_cell("(label)=\n# The chapter\n\nIts opening.")
     text = new_markdown_cell("Named {glue:text}`named_effect` in {glue:text}`share:.1%` of "
                              "{glue:text}`n_trials` trials; {glue:text}`never_glued` stays.")
-    return new_notebook(cells=[injected, work, text])
+    return new_notebook(cells=[title, injected, work, text])
 
 
 def test_the_downloaded_notebook_reads_right_in_plain_jupyter():
@@ -169,9 +170,9 @@ def test_the_downloaded_notebook_reads_right_in_plain_jupyter():
 
     nb = _glued_notebook()
     out = reader_notebook(nb, note="*executed for the pages*")
-    assert out.cells[0].source == "*executed for the pages*"
+    assert out.cells[0].source == "(label)=\n# The chapter\n\n*executed for the pages*\n\n\nIts opening."
     injected, work, text = out.cells[1:]
     assert "hide-cell" in injected.metadata["tags"] and injected.metadata["jupyter"]["source_hidden"]
     assert text.source == ("Named angle_bias in 87.3% of 150 trials; {glue:text}`never_glued` stays.")
     assert [o.get("name") for o in work.outputs if o.output_type == "stream"] == ["stdout"]
-    assert len(nb.cells) == 3 and "{glue:text}`share:.1%`" in nb.cells[2].source  # the input is untouched
+    assert len(nb.cells) == 4 and "{glue:text}`share:.1%`" in nb.cells[3].source  # the input is untouched

@@ -5,8 +5,8 @@ which only the book's build fills in; plain Jupyter (or JupyterLab without
 jupyterlab-myst) shows them raw. :func:`reader_notebook` writes each glued value into the
 text, as the page shows it, drops the frozen progress bars that tqdm left in the
 outputs (a bar is a moment of a run, not a result), folds away the cell papermill
-injects with the run's sizes (kept: it made the outputs), and opens the notebook with a
-note saying whose numbers these are.
+injects with the run's sizes (kept: it made the outputs), and puts a note under the
+chapter's title saying whose numbers these are.
 """
 
 from __future__ import annotations
@@ -76,8 +76,21 @@ def reader_notebook(nb, *, note: str | None = None):
             cell.outputs = [o for o in cell.get("outputs", []) if not _is_progress_bar(o)]
         cells.append(cell)
     if note:
-        from nbformat.v4 import new_markdown_cell
-
-        cells.insert(0, new_markdown_cell(note))
+        _add_note(cells, note)
     out.cells = cells
     return out
+
+
+def _add_note(cells, note: str) -> None:
+    """Put ``note`` just under the chapter's title (its first ``# `` line), or first when it has none."""
+    for cell in cells:
+        if cell.cell_type != "markdown":
+            continue
+        lines = cell.source.split("\n")
+        for i, line in enumerate(lines):
+            if line.startswith("# "):
+                cell.source = "\n".join([*lines[: i + 1], "", note, "", *lines[i + 1:]])
+                return
+    from nbformat.v4 import new_markdown_cell
+
+    cells.insert(0, new_markdown_cell(note))
