@@ -4,7 +4,7 @@ The package behind the book, in rooms that follow the book's chapters;
 ``docs/ARCHITECTURE.md`` maps what each module owns and what it may import.
 
 - Foundations: ``space`` (the space X, defined once), ``validation`` (argument and
-  output-path checks), ``wording`` (counts and numbers in messages),
+  output-path checks, and how counts and numbers read in messages),
   ``atomic`` (atomic writes), ``lazy`` (deferred imports), ``paths`` (the data folder and
   the one cache), ``expectations`` (stated expectations such as ``">= 0.8"``),
   ``metrics`` (scores of probabilities), ``trials_table`` (the trials table) and

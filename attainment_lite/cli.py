@@ -62,8 +62,7 @@ def _sweep(args) -> int:
     from .runs import designs, sweep
     from .runs.provenance import write_provenance
     from .trials_table import check_parquet_path, save_trials
-    from .validation import check_n_jobs
-    from .wording import count
+    from .validation import check_n_jobs, count
 
     out = check_parquet_path(args.out, "--out", force=args.force)
     if not args.scheduler:
@@ -145,8 +144,7 @@ def _check_adaptive(args):
 def _measure(args) -> int:
     from .runs.measured import check_measured_path, measure_twin, parse_effects, save_measured
     from .sim.effects import Twin
-    from .validation import check_n_jobs, check_positive_int, check_seed
-    from .wording import count
+    from .validation import check_n_jobs, check_positive_int, check_seed, count
 
     out = check_measured_path(args.out, "--out", force=args.force)
     effects = parse_effects(args.twin)

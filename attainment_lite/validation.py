@@ -4,7 +4,9 @@ Like :mod:`sklearn.utils.validation`: every module checks its seeds, counts and
 bounded numbers here, so an error reads the same wherever it is raised -- it names
 the argument, what is expected, and the value given -- and a fix to a check is made
 once. Tables are checked by :func:`attainment_lite.trials_table.validate_trials`, not here.
-Output paths are checked here too (:func:`check_output_path`), before any work starts.
+Output paths are checked here too (:func:`check_output_path`), before any work starts, and
+counts and numbers are worded here for every message (:func:`count`: "1 trial";
+:func:`fixed`: never "-0.0").
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import os
 from pathlib import Path
 
 __all__ = ["check_seed", "check_positive_int", "check_real", "check_probability", "check_n_jobs",
-           "check_output_path"]
+           "check_output_path", "count", "fixed"]
 
 
 def check_seed(seed, name: str = "seed") -> int:
@@ -106,3 +108,14 @@ def check_output_path(path, name: str, suffixes: tuple[str, ...], *, force: bool
         if force is False:
             raise ValueError(f"{name} {path} exists; pass --force to replace it")
     return path
+
+
+def count(n: int, noun: str, plural: str | None = None) -> str:
+    """``n`` with its noun in the right number: ``count(1, "trial")`` is ``"1 trial"``, 2 gives ``"2 trials"``."""
+    return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
+def fixed(x: float, digits: int = 1, *, sign: bool = False) -> str:
+    """``x`` with ``digits`` decimals; a value that rounds to zero prints as 0, not -0 (``sign``: a leading +)."""
+    rounded = round(float(x), digits) + 0.0  # -0.0 + 0.0 is 0.0
+    return f"{rounded:+.{digits}f}" if sign else f"{rounded:.{digits}f}"

@@ -10,7 +10,7 @@ import pytest
 
 from attainment_lite import cli
 from attainment_lite.validation import check_output_path
-from attainment_lite.wording import count, fixed
+from attainment_lite.validation import count, fixed
 
 
 def test_a_one_trial_measurement_is_written_with_a_warning_not_refused(tmp_path, capsys):

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from ..wording import fixed
+from ..validation import fixed
 
 __all__ = ["report_text", "report_json", "gain_summary"]
 

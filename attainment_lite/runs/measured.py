@@ -29,8 +29,7 @@ from ..atomic import atomic_write
 from ..sim.effects import Twin
 from ..space import AXES
 from ..trials_table import read_table, validate_trials
-from ..validation import check_output_path, check_positive_int
-from ..wording import count
+from ..validation import check_output_path, check_positive_int, count
 from .designs import check_in_space, sobol_design
 from .sweep import run_sweep
 
