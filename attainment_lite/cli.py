@@ -38,14 +38,26 @@ import warnings
 USER_ERRORS = (ValueError, OSError, RuntimeError)
 
 
+def _check_axes(args, names, flags: dict | None = None) -> dict:
+    """The values of ``names`` (axes of X) inside the space's limits, each named by its flag, before any work.
+
+    A flag is ``--angle-deg`` for ``angle_deg`` unless ``flags`` names it otherwise (``--angle``).
+    """
+    from .space import X_AXES
+    from .validation import check_real
+
+    out = {}
+    for name in names:
+        spec, flag = X_AXES[name], (flags or {}).get(name, f"--{name.replace('_', '-')}")
+        out[name] = check_real(getattr(args, name), flag, low=spec.low, high=spec.high, hint=spec.hint)
+    return out
+
+
 def _check_point(args) -> None:
     """The trial's x and seed inside the space's limits, before PyBullet starts."""
-    from .space import X_AXES
-    from .validation import check_real, check_seed
+    from .validation import check_seed
 
-    for name in ("angle_deg", "kp", "ki", "kd"):
-        spec = X_AXES[name]
-        check_real(getattr(args, name), f"--{name.replace('_', '-')}", low=spec.low, high=spec.high, hint=spec.hint)
+    _check_axes(args, ("angle_deg", "kp", "ki", "kd"))
     check_seed(args.seed, "--seed")
 
 
@@ -263,15 +275,11 @@ def _save_plan(table, out) -> None:
 
 
 def _fix(args) -> int:
-    from .space import X_AXES
-    from .validation import check_n_jobs, check_positive_int, check_real
+    from .validation import check_n_jobs, check_positive_int
 
     # The angle and gains inside the space's limits, named as typed, before the model loads; ice may be
     # a continuous reading (with --ice-midpoint), which the fix itself checks.
-    point = {"ice": args.ice}
-    for name, flag in {"angle_deg": "--angle", "kp": "--kp", "ki": "--ki", "kd": "--kd"}.items():
-        spec = X_AXES[name]
-        point[name] = check_real(getattr(args, name), flag, low=spec.low, high=spec.high, hint=spec.hint)
+    point = {"ice": args.ice, **_check_axes(args, ("angle_deg", "kp", "ki", "kd"), {"angle_deg": "--angle"})}
     if args.verify is not None:
         check_positive_int(args.verify, "--verify")
         check_n_jobs(args.n_jobs, "--n-jobs")
@@ -297,13 +305,9 @@ def _fix(args) -> int:
 
 
 def _predict(args) -> int:
-    from .space import X_AXES
-    from .validation import check_output_path, check_positive_int, check_real
+    from .validation import check_output_path, check_positive_int
 
-    gains = {}
-    for name in ("kp", "ki", "kd"):  # the gains inside the space's limits, before any model loads
-        spec = X_AXES[name]
-        gains[name] = check_real(getattr(args, name), f"--{name}", low=spec.low, high=spec.high, hint=spec.hint)
+    gains = _check_axes(args, ("kp", "ki", "kd"))  # before any model loads
     n_samples = check_positive_int(args.samples, "--samples")
     if args.json is not None:
         check_output_path(args.json, "--json", (".json",), force=args.force)
@@ -353,12 +357,10 @@ def _predict(args) -> int:
 
 def _render(args) -> int:
     from .runs.provenance import write_provenance
-    from .space import X_AXES
-    from .validation import check_output_path, check_positive_int, check_real, check_seed
+    from .validation import check_output_path, check_positive_int, check_seed
 
     out = check_output_path(args.out, "--out", (".png",), force=args.force)
-    spec = X_AXES["angle_deg"]
-    angle = check_real(args.angle_deg, "--angle", low=spec.low, high=spec.high, hint=spec.hint)
+    angle = _check_axes(args, ("angle_deg",), {"angle_deg": "--angle"})["angle_deg"]
     seed = check_seed(args.seed, "--seed")
     size = check_positive_int(args.size, "--size", minimum=32, why="the predictor reads 32 pixels a side or more")
     if size > 1024:

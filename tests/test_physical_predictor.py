@@ -342,7 +342,7 @@ def test_cli_predict_says_when_an_image_is_unlike_the_physical_domain(tmp_path, 
 def test_conformal_p_values_rank_a_score_among_the_calibration_scores(monkeypatch):
     from attainment_lite.mapping import novelty
 
-    monkeypatch.setattr(novelty, "reconstruction_error", lambda model, images: np.asarray(images, float))
+    monkeypatch.setattr(novelty, "reconstruction_error", lambda model, images, z=None: np.asarray(images, float))
     check = novelty.ReconstructionNovelty(alpha=0.05).fit(None, np.arange(1.0, 21.0))  # scores 1..20
     scores, p = check.p_values(np.array([0.5, 10.0, 20.0, 25.0]))
     assert list(scores) == [0.5, 10.0, 20.0, 25.0]

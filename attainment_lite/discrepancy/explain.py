@@ -314,7 +314,7 @@ def named_cause(report: dict):
     if report["verdict"] == "explained":
         return report["effect"]
     pair = report.get("pair")
-    if report["verdict"] == "explained_by_pair" or (pair is not None and pair["named"]):
+    if pair is not None and pair["named"]:  # the verdict is then explained_by_pair
         return list(pair["effects"])
     return None
 

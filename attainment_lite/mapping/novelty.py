@@ -21,14 +21,18 @@ from ..validation import check_probability
 __all__ = ["ReconstructionNovelty", "reconstruction_error"]
 
 
-def reconstruction_error(encoder_model, images) -> np.ndarray:
-    """Mean squared error per pixel (RGB in [0, 1]) between each image and its decoded posterior mean."""
+def reconstruction_error(encoder_model, images, z=None) -> np.ndarray:
+    """Mean squared error per pixel (RGB in [0, 1]) between each image and its decoded posterior mean.
+
+    ``z``: the images' posterior means when the caller has encoded them already.
+    """
     # deferred: imports torch (about 2 s)
     from ..features.vae import decode, encode
 
     images = np.asarray(images)
     x = images.astype(np.float64) / 255.0
-    return np.mean((x - decode(encoder_model, encode(encoder_model, images))) ** 2, axis=(1, 2, 3))
+    z = encode(encoder_model, images) if z is None else z
+    return np.mean((x - decode(encoder_model, z)) ** 2, axis=(1, 2, 3))
 
 
 class ReconstructionNovelty:
@@ -58,10 +62,10 @@ class ReconstructionNovelty:
         self.scores_ = np.sort(reconstruction_error(encoder_model, images))
         return self
 
-    def p_values(self, images) -> tuple[np.ndarray, np.ndarray]:
-        """(reconstruction errors, conformal p-values) of ``images``."""
+    def p_values(self, images, z=None) -> tuple[np.ndarray, np.ndarray]:
+        """(reconstruction errors, conformal p-values) of ``images`` (``z``: their latents, if encoded already)."""
         if not hasattr(self, "scores_"):
             raise RuntimeError("ReconstructionNovelty is not fitted; call fit(encoder_model, images) first")
-        score = reconstruction_error(self.encoder_model, images)
+        score = reconstruction_error(self.encoder_model, images, z)
         at_least = len(self.scores_) - np.searchsorted(self.scores_, score, side="left")
         return score, (1.0 + at_least) / (len(self.scores_) + 1.0)

@@ -157,12 +157,13 @@ class PhysicalPredictor:
         from ..features.vae import encode
 
         images = _check_images(images)
-        out = self.feature_map.transform(encode(self.encoder_model, images))
+        z = encode(self.encoder_model, images)
+        out = self.feature_map.transform(z)
         half = 1.6449 * self.feature_map.angle_sd_
         angle = out["angle_deg"].to_numpy()
         out = out.assign(angle_low_deg=np.clip(angle - half, 0.0, 30.0), angle_high_deg=np.clip(angle + half, 0.0, 30.0))
         if self.novelty is not None:
-            error, p = self.novelty.p_values(images)
+            error, p = self.novelty.p_values(images, z)  # the same latents: encoded once
             out = out.assign(reconstruction_error=error, domain_p=p, in_domain=p >= self.novelty.alpha)
         return out
 

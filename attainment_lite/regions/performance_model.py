@@ -671,10 +671,10 @@ class PerformanceModel(ClassifierMixin, BaseEstimator):
                 res = optimize.minimize(objective, theta0, jac=True, method="L-BFGS-B", bounds=bounds,
                                         callback=callback,
                                         options={"maxiter": max_iter, "ftol": 1e-7, "gtol": 1e-4})
-                if not np.array_equal(lap._last["theta"], res.x):
-                    lap.objective(res.x)
                 if self.lengthscale_prior is not None:  # the evidence itself, without the prior's term
                     res.fun = float(lap.objective(res.x)[0])
+                elif not np.array_equal(lap._last["theta"], res.x):
+                    lap.objective(res.x)
         finally:
             if bar is not None:
                 bar.close()
