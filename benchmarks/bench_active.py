@@ -2,7 +2,10 @@
 
 Written down, and committed, before any active run was scored: :data:`TARGETS` (the
 issue's figures) and the stopping rule's constant (``target_f1`` = 0.95 of
-:class:`attainment_lite.regions.active.ActiveRegionSampler`).
+:class:`attainment_lite.regions.active.ActiveRegionSampler`). The rule's two later
+conditions (at least 10 trials per axis; the region stable over 4 fits) were chosen after
+a run of seeds 0–9 had shown it stopping early: ``stopping_rule_success_fresh`` scores the
+rule on the seeds it was not chosen on (10 and up) apart.
 """
 
 from __future__ import annotations
@@ -72,6 +75,10 @@ def _ratio(active: pd.DataFrame, target: float) -> float | None:
     mean = active.groupby("n_trials")["f1"].mean()
     reached = mean.index[mean.to_numpy() >= target]
     return float(reached[0] / SOBOL_N) if len(reached) else None
+
+
+#: The seeds the stopping rule's later conditions were chosen on (see the module); the others are fresh for it.
+RULE_SEEDS = range(10)
 
 
 def _stopping(active: pd.DataFrame) -> float:
@@ -146,6 +153,8 @@ def run() -> dict:
             row["brier_100"][design] = float(g[g["n_trials"] == 100]["brier"].mean())
             row["brier_400"][design] = None  # active designs stop at ACTIVE_BUDGET (see f1_at_budget)
             row["stopping_rule_success"][design] = _stopping(g)
+            fresh = g[~g["seed"].isin(RULE_SEEDS)]
+            row.setdefault("stopping_rule_success_fresh", {})[design] = _stopping(fresh) if len(fresh) else None
         per_eta[str(eta)] = row
     figures["per_eta"] = per_eta
     main = per_eta[str(ETA)]
@@ -157,6 +166,7 @@ def run() -> dict:
     figures["brier_100"] = main["brier_100"]
     figures["brier_400"] = main["brier_400"]
     figures["stopping_rule_success"] = main["stopping_rule_success"][best]
+    figures["stopping_rule_success_fresh"] = main.get("stopping_rule_success_fresh", {}).get(best)
     stops = active[(active["eta"] == ETA) & (active["design"] == best) & active["would_stop"]]
     figures["stop_n_median"] = float(stops.groupby("seed")["n_trials"].min().median()) if len(stops) else None
     figures.update(_seconds_per_batch(grid))

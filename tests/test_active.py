@@ -17,8 +17,8 @@ import pytest
 from scipy import special, stats
 
 from attainment_lite.cli import main
-from attainment_lite.regions.active import (ACQUISITIONS, ActiveRegionSampler, acquisition_scores, allowed_angles,
-    region_uncertainty)
+from attainment_lite.regions.active import (ACQUISITIONS, STABLE_LAG, ActiveRegionSampler, acquisition_scores,
+    allowed_angles, region_agreement, region_uncertainty)
 from attainment_lite.regions.active_evaluation import on_boundary, region_scores, scoring_grid
 from attainment_lite.regions.active_sweep import MANIFEST, active_sweep
 from attainment_lite.regions.expectation_propagation import ep_posterior
@@ -185,6 +185,30 @@ def test_the_stopping_rule_stops_before_the_budget_on_an_easy_region():
     sampler = ActiveRegionSampler(ETA, seed=SEED, n_candidates=256, n_reference=512, target_f1=0.9)
     trials = active_sweep(sampler, 200, runner=FakeRunner(), n_jobs=1, progress=False)
     assert sampler.should_stop() and len(trials) < 200
+    last = sampler.history_.iloc[-1]
+    assert len(trials) >= sampler.min_trials == 10 * len(AXES)
+    assert last["expected_f1"] >= 0.9 and last["region_agreement"] >= 0.97
+
+
+def test_the_stopping_rule_waits_for_its_fewest_trials_and_a_stable_region():
+    # An easy region is sure of itself early: only min_trials and the stability hold the rule back.
+    sampler = ActiveRegionSampler(ETA, seed=SEED, n_candidates=256, n_reference=512, target_f1=0.5, min_trials=10)
+    active_sweep(sampler, 200, runner=FakeRunner(), n_jobs=1, progress=False)
+    history = sampler.history_
+    assert history["region_agreement"].iloc[:STABLE_LAG].isna().all()   # no region STABLE_LAG fits back yet
+    assert len(history) > STABLE_LAG and history["region_agreement"].iloc[-1] >= 0.97
+    late = ActiveRegionSampler(ETA, seed=SEED, n_candidates=256, n_reference=512, target_f1=0.5, min_trials=90)
+    trials = active_sweep(late, 200, runner=FakeRunner(), n_jobs=1, progress=False)
+    assert 90 <= len(trials) < 200 and late.should_stop()
+
+
+def test_region_agreement_is_the_f1_of_one_region_against_another():
+    a = np.array([1, 1, 0, 0], bool)
+    assert region_agreement(a, a) == 1.0
+    assert region_agreement(a, np.array([1, 0, 1, 0], bool)) == 0.5
+    assert region_agreement(np.zeros(3, bool), np.zeros(3, bool)) == 1.0
+    with pytest.raises(ValueError, match="min_trials"):
+        ActiveRegionSampler(ETA, min_trials=0)
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -44,14 +44,24 @@ Discrete axes: candidates come from a fresh scrambled Sobol pool each round; ice
 1 (thresholded, as every design of the book makes it) and the ramp angle is snapped to
 the settings a lab can make (``angle_step`` or ``angles``).
 
-Stopping: the model's expected F1 of its own region {p̂ ≥ η} on the reference set, with
-membership of each reference point Bernoulli(P_s): stop when it reaches ``target_f1``.
+Stopping: three conditions, all from the model's own view of its region on the reference set.
+(1) Its expected F1 of its own region {p̂ ≥ η}, each reference point in the true region with
+probability P_s, reaches ``target_f1``. (2) At least ``min_trials`` trials, by default
+10 per axis (Loeppky, Sacks & Welch 2009's rule of thumb for a GP's design). (3) The
+region is stable: its F1 against the region of :data:`STABLE_LAG` fits earlier is at least
+:data:`STABLE_F1` (Bloodgood & Vijay-Shanker 2009 stop active learning on stabilising
+predictions). The expected F1 alone stopped too early: on 2 of 10 seeds of GlobalSUR and of
+EAVC it passed 0.95 after 36–42 trials with a true F1 of 0.87–0.88, the kernel's
+hyperparameters then being surer than the trials allow. (2) and (3) were chosen after that
+run, on its seeds 0–9 (re-fitted from its saved trials: every design's stop then had a true
+F1 ≥ 0.9, the lowest 0.908); the benchmark reports seeds 10–19 apart, as fresh ones.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -66,8 +76,8 @@ from ..validation import check_positive_int, check_probability, check_real, chec
 from .expectation_propagation import probit_tilted_moments
 from .performance_model import LAPLACE_MAX_N, PerformanceModel
 
-__all__ = ["ACQUISITIONS", "REGION_MODEL", "ActiveRegionSampler", "RegionUncertainty", "acquisition_scores",
-           "allowed_angles", "fit_region_model", "region_uncertainty"]
+__all__ = ["ACQUISITIONS", "REGION_MODEL", "STABLE_F1", "STABLE_LAG", "ActiveRegionSampler", "RegionUncertainty", "acquisition_scores",
+           "allowed_angles", "fit_region_model", "region_agreement", "region_uncertainty"]
 
 #: The acquisitions :class:`ActiveRegionSampler` knows, by name.
 ACQUISITIONS = ("straddle", "global_sur", "eavc")
@@ -75,6 +85,11 @@ _STRADDLE_KAPPA = 1.96  # Bryan et al.'s 95 % multiplier
 _LOG_SQRT_2PI = 0.5 * math.log(2 * math.pi)
 #: The GP every design of the region is fitted with (the sampler's, and Sobol's when they are compared).
 REGION_MODEL = {"posterior": "ep", "lengthscale_prior": (0.0, 1.5)}
+#: The stopping rule's stability: the region's F1 against the region STABLE_LAG fits earlier must reach STABLE_F1.
+STABLE_LAG = 4
+STABLE_F1 = 0.97
+#: Trials per axis before the stopping rule may stop (Loeppky, Sacks & Welch 2009: n = 10 d).
+TRIALS_PER_AXIS = 10
 
 
 def _tilted_moments(mu: np.ndarray, var: np.ndarray):
@@ -155,6 +170,7 @@ class RegionUncertainty:
     expected_f1: float
     misclassified_volume: float
     region_volume: float
+    inside: np.ndarray  # the region {p̂ ≥ η} at each reference point
 
 
 def region_uncertainty(model: PerformanceModel, reference: pd.DataFrame, eta: float) -> RegionUncertainty:
@@ -166,7 +182,14 @@ def region_uncertainty(model: PerformanceModel, reference: pd.DataFrame, eta: fl
     fp = (1.0 - P[inside]).sum()
     fn = P[~inside].sum()
     f1 = 2 * tp / (2 * tp + fp + fn) if (2 * tp + fp + fn) > 0 else 1.0
-    return RegionUncertainty(float(f1), float(np.minimum(P, 1 - P).mean()), float(inside.mean()))
+    return RegionUncertainty(float(f1), float(np.minimum(P, 1 - P).mean()), float(inside.mean()), inside)
+
+
+def region_agreement(a: np.ndarray, b: np.ndarray) -> float:
+    """F1 of one region against another on the same points (1 when both are empty)."""
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    total = a.sum() + b.sum()
+    return float(2 * (a & b).sum() / total) if total else 1.0
 
 
 class ActiveRegionSampler:
@@ -192,8 +215,10 @@ class ActiveRegionSampler:
         The fresh Sobol pool each proposal picks from, and the fixed Sobol set over X the
         global acquisitions and the stopping rule judge the region on.
     target_f1 : float or None, default 0.95
-        :meth:`should_stop` once the model's expected F1 of its own region reaches it;
-        None never stops.
+        :meth:`should_stop` once the model's expected F1 of its own region reaches it (and
+        the two other conditions hold: see the module); None never stops.
+    min_trials : int or None, default None
+        The fewest trials the stopping rule stops at; None: 10 per axis of X (50).
     seed : int, default 0
         Seeds the start, every pool, the reference set, the trials' seeds and the fits.
 
@@ -202,12 +227,14 @@ class ActiveRegionSampler:
     model_ : PerformanceModel fitted to every trial told
     trials_ : pandas.DataFrame of every trial told
     history_ : pandas.DataFrame, a row per fit: ``n_trials``, ``expected_f1``,
-        ``misclassified_volume``, ``region_volume``, ``fit_s``, ``propose_s``
+        ``misclassified_volume``, ``region_volume``, ``region_agreement`` (F1 of the region
+        against the one :data:`STABLE_LAG` fits earlier; NaN before), ``fit_s``, ``propose_s``
     """
 
     def __init__(self, eta: float = 0.8, *, acquisition: str = "global_sur", batch: int = 2, n_start: int = 20,
                  angle_step: float | None = None, angles: Sequence[float] | None = None, n_candidates: int = 512,
-                 n_reference: int = 1024, target_f1: float | None = 0.95, seed: int = 0):
+                 n_reference: int = 1024, target_f1: float | None = 0.95, min_trials: int | None = None,
+                 seed: int = 0):
         self.eta = check_probability(eta, "eta")
         if acquisition not in ACQUISITIONS:
             raise ValueError(f"acquisition must be one of {', '.join(ACQUISITIONS)}; got {acquisition!r}")
@@ -219,6 +246,8 @@ class ActiveRegionSampler:
         self.n_candidates = check_positive_int(n_candidates, "n_candidates")
         self.n_reference = check_positive_int(n_reference, "n_reference")
         self.target_f1 = None if target_f1 is None else check_probability(target_f1, "target_f1")
+        self.min_trials = TRIALS_PER_AXIS * len(AXES) if min_trials is None else \
+            check_positive_int(min_trials, "min_trials")
         self.seed = check_seed(seed)
         self.threshold = float(special.ndtri(self.eta))
         self.reference = self._snap(sobol_design(self.n_reference, seed=self._stream("reference"))[list(AXES)])
@@ -226,6 +255,7 @@ class ActiveRegionSampler:
         self.model_ = None
         self._rounds = 0
         self._history: list[dict] = []
+        self._regions: deque = deque(maxlen=STABLE_LAG + 1)  # the last fits' regions, for the stability check
 
     # -- the parts -------------------------------------------------------
 
@@ -245,7 +275,8 @@ class ActiveRegionSampler:
         """The settings that decide every proposal (what a resumed run must match)."""
         return {"eta": self.eta, "acquisition": self.acquisition, "batch": self.batch, "n_start": self.n_start,
                 "angle_step": self.angle_step, "angles": self.angle_list, "n_candidates": self.n_candidates,
-                "n_reference": self.n_reference, "target_f1": self.target_f1, "seed": self.seed}
+                "n_reference": self.n_reference, "target_f1": self.target_f1, "min_trials": self.min_trials,
+                "seed": self.seed}
 
     @property
     def n_trials(self) -> int:
@@ -254,7 +285,7 @@ class ActiveRegionSampler:
     @property
     def history_(self) -> pd.DataFrame:
         return pd.DataFrame(self._history, columns=["n_trials", "expected_f1", "misclassified_volume",
-                                                    "region_volume", "fit_s", "propose_s"])
+                                                    "region_volume", "region_agreement", "fit_s", "propose_s"])
 
     # -- ask and tell ----------------------------------------------------
 
@@ -317,13 +348,22 @@ class ActiveRegionSampler:
         if model is not None:
             self.model_ = model
             u = region_uncertainty(model, self.reference, self.eta)
+            self._regions.append(u.inside)
+            agreement = region_agreement(u.inside, self._regions[0]) if len(self._regions) > STABLE_LAG \
+                else float("nan")
             self._history.append({"n_trials": len(self.trials_), "expected_f1": u.expected_f1,
                                   "misclassified_volume": u.misclassified_volume, "region_volume": u.region_volume,
-                                  "fit_s": fit_s, "propose_s": float("nan")})
+                                  "region_agreement": agreement, "fit_s": fit_s, "propose_s": float("nan")})
         return self
 
     def should_stop(self) -> bool:
-        """Whether the model is sure enough of its region: expected F1 ≥ ``target_f1`` (never without a fit)."""
+        """Whether the model is sure enough of its region (never without a fit; see the module's stopping rule).
+
+        Its expected F1 ≥ ``target_f1``, at least ``min_trials`` trials, and the region's F1
+        against the one :data:`STABLE_LAG` fits earlier ≥ :data:`STABLE_F1`.
+        """
         if self.target_f1 is None or not self._history:
             return False
-        return self._history[-1]["expected_f1"] >= self.target_f1
+        last = self._history[-1]
+        return bool(last["expected_f1"] >= self.target_f1 and last["n_trials"] >= self.min_trials
+                    and last["region_agreement"] >= STABLE_F1)

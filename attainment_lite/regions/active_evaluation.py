@@ -122,6 +122,7 @@ def active_curve(acquisition: str, budget: int, seed: int, grid: pd.DataFrame, t
         hist = sampler.history_.iloc[-1]
         rows.append({"design": acquisition, "seed": seed, "eta": eta, "n_trials": n,
                      **region_scores(sampler.model_, grid, truth, eta),
-                     "expected_f1": float(hist["expected_f1"]), "would_stop": bool(sampler.should_stop()),
+                     "expected_f1": float(hist["expected_f1"]), "region_agreement": float(hist["region_agreement"]),
+                     "would_stop": bool(sampler.should_stop()),
                      "fit_s": float(hist["fit_s"])})
     return pd.DataFrame(rows), sampler
