@@ -16,7 +16,13 @@ name, nothing left to learn, or :data:`BUDGET` trials). A case counts as named a
 the diagnosis names the right effect with at most n trials.
 
 ``ambiguous_resolved_30``: the catalogue cases left ``ambiguous`` by 150 Sobol trials,
-continued by the sequential design for 30 more trials. ``seconds_per_batch``: one
+continued by the sequential design for 30 more trials. The 30 cases above drawn from the
+detectable bands leave none so (measured), so the part ``ambiguous`` draws cases of its own
+from the sizes *short of* the bands (:func:`short_bands`: from halfway between nominal and a
+band's weak end to that end), where two causes can stay within the naming margin, and keeps
+those 150 Sobol trials leave ``ambiguous``; its rule and sizes were written down before it
+first ran. ``ATTAINMENT_BENCH_DESIGN_PART=ambiguous`` runs that part alone and updates its
+keys in an existing ``design.json``. ``seconds_per_batch``: one
 proposal of k = 4 after 30 measured trials. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases.
 
 :data:`TARGETS` were written down, and committed, before the first run.
@@ -24,6 +30,7 @@ proposal of k = 4 after 30 measured trials. ``ATTAINMENT_BENCH_QUICK=1`` runs a 
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from pathlib import Path
@@ -31,7 +38,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from attainment_lite.discrepancy.cases import HiddenCase
+from attainment_lite.discrepancy.cases import DETECTABLE_BANDS, HiddenCase
 from attainment_lite.discrepancy.design import (LabConstraints, batch_information, candidate_pool, cause_posterior,
     closed_loop, next_trials, outcome_probabilities)
 from attainment_lite.discrepancy.emulator import load_emulators
@@ -39,7 +46,7 @@ from attainment_lite.discrepancy.explain import explain
 from attainment_lite.discrepancy.reasons import load_reason_model
 from attainment_lite.runs.designs import points_design, sobol_design
 from attainment_lite.runs.sweep import run_sweep
-from attainment_lite.sim.effects import Twin
+from attainment_lite.sim.effects import Twin, nominal_value
 from attainment_lite.sim.trial import TrialConfig
 from attainment_lite.sim.world import WorldConfig
 from attainment_lite.space import AXES
@@ -55,6 +62,9 @@ PREFIXES = (30, 60, 90)
 N_NOMINAL = 10
 N_OFF = 10
 SAFE = ("ambiguous", "unexplained", "no_discrepancy")
+PART = os.environ.get("ATTAINMENT_BENCH_DESIGN_PART", "all")   # "all" or "ambiguous"
+SHORT_DRAWS = 4 if QUICK else 60   # cases drawn short of the bands, at most
+SHORT_KEEP = 2 if QUICK else 12    # ambiguous ones continued by the sequential design, at most
 
 #: What the figures must reach (issue #25), written before the first run.
 TARGETS = {
@@ -89,6 +99,53 @@ def _cases():
     return rows
 
 
+def short_bands(bands: dict = DETECTABLE_BANDS) -> dict:
+    """Per effect, the sizes short of each detectable band: from halfway between nominal and its weak end, to it."""
+    out = {}
+    for effect, own in bands.items():
+        phi0 = nominal_value(effect)
+        weak = [lo if abs(lo - phi0) < abs(hi - phi0) else hi for lo, hi in own]
+        out[effect] = tuple(tuple(sorted(((phi0 + w) / 2, w))) for w in weak)
+    return out
+
+
+def _ambiguous_part(emulators, reasons) -> dict:
+    """Cases short of the bands that 150 Sobol trials leave ``ambiguous``, continued by 30 designed trials."""
+    rng = np.random.default_rng([TRUST_SEED, 2525])
+    bands = short_bands()
+    verdicts, rows = [], []
+    for i in range(SHORT_DRAWS):
+        effect = str(rng.choice(list(bands)))
+        lo, hi = bands[effect][int(rng.integers(len(bands[effect])))]
+        case = HiddenCase(effect, float(rng.uniform(lo, hi)), 150, int(rng.integers(2**31 - 1)))
+        twin = Twin(case.effects())
+        sobol = trust_cases.as_measured(run_sweep(sobol_design(150, seed=case.seed), CASES_DIR / f"design_short_{i:02d}",
+                                                  runner=twin, progress=False))
+        report = _diagnose(sobol, emulators, reasons)
+        label = "no_discrepancy" if report is None else _label(report)
+        verdicts.append(label)
+        row = {"truth": effect, "phi": case.phi, "sobol_150": label}
+        if label == "ambiguous" and len(rows) < SHORT_KEEP:
+            row["between"] = report["ambiguous_between"]
+            more = closed_loop(twin, emulators, k=K, budget=180, reasons=reasons, seed=case.seed % 2**31,
+                               n_boot=1000, measured=sobol)
+            row["after_30"] = "no_discrepancy" if more["report"] is None else _label(more["report"])
+            row["resolved_30"] = row["after_30"] == effect
+            row["trials"] = int(more["history"]["n_trials"].iloc[-1])
+            rows.append(row)
+        print(f"  short {i + 1}/{SHORT_DRAWS} {effect} = {case.phi:.3g}: sobol150 {label}"
+              + (f", after the design {row['after_30']} at {row['trials']}" if "after_30" in row else ""), flush=True)
+        if len(rows) >= SHORT_KEEP:
+            break
+    resolved = [r["resolved_30"] for r in rows]
+    return {"short_bands": {e: [list(b) for b in v] for e, v in bands.items()},
+            "short_draws": len(verdicts), "short_verdicts_sobol_150": pd.Series(verdicts).value_counts().to_dict(),
+            "short_ambiguous_cases": rows,
+            "ambiguous_resolved_30_short": float(np.mean(resolved)) if resolved else None,
+            "wrong_name_rate_after_30_short": float(np.mean([r["after_30"] not in (*SAFE, r["truth"]) for r in rows]))
+            if rows else None}
+
+
 def _diagnose(measured, emulators, reasons):
     if not 0 < measured["success"].sum() < len(measured):
         return None
@@ -114,6 +171,11 @@ def _named_at(label_by_n: dict, truth) -> dict:
 
 def run() -> dict:
     emulators, reasons = load_emulators(), load_reason_model()
+    if PART == "ambiguous":
+        path = Path(__file__).resolve().parents[1] / "_build" / "bench" / "design.json"
+        figures = json.loads(path.read_text()) if path.exists() else {"targets": TARGETS}
+        figures.update(_ambiguous_figures(figures, _ambiguous_part(emulators, reasons)))
+        return figures
     t0 = time.perf_counter()
     cases = _cases()
     fixed = _fixed_design(emulators, reasons)
@@ -142,7 +204,20 @@ def run() -> dict:
         rows.append(row)
         print(f"  {i + 1}/{len(cases)} {row['kind']} {row['truth'] or row.get('cause') or ''}: sobol150 "
               f"{row['sobol_150']}, sequential {row['sequential_label']} at {row['sequential_n']}", flush=True)
-    return _figures(rows, emulators, reasons, fixed_s)
+    figures = _figures(rows, emulators, reasons, fixed_s)
+    figures.update(_ambiguous_figures(figures, _ambiguous_part(emulators, reasons)))
+    return figures
+
+
+def _ambiguous_figures(figures: dict, part: dict) -> dict:
+    """``ambiguous_resolved_30`` over every ambiguous case: the band cases' (if any) and the short ones'."""
+    band = figures.get("ambiguous_resolved_30_bands", figures.get("ambiguous_resolved_30"))
+    n_band = figures.get("ambiguous_after_sobol_150_bands", figures.get("ambiguous_after_sobol_150")) or 0
+    short = [r["resolved_30"] for r in part["short_ambiguous_cases"]]
+    n = n_band + len(short)
+    return {**part, "ambiguous_resolved_30_bands": band, "ambiguous_after_sobol_150_bands": n_band,
+            "ambiguous_after_sobol_150": n,
+            "ambiguous_resolved_30": None if n == 0 else float(((band or 0.0) * n_band + sum(short)) / n)}
 
 
 def _label(report) -> str:
@@ -203,8 +278,6 @@ def _figures(rows, emulators, reasons, fixed_s) -> dict:
 
 
 if __name__ == "__main__":
-    import json
-
     out = Path(__file__).resolve().parents[1] / "_build" / "bench" / "design.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(run(), indent=2, default=str))
