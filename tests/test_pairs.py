@@ -129,3 +129,61 @@ def test_a_pair_needs_a_factor_of_ten_thousand_over_the_best_single_effect(emula
     assert set(pair["effects"]) == {"steep", "slip"}
     assert np.log(20) < pair["log_bf_over_single"] < PAIR_LOG_BF == pytest.approx(np.log(1e4))
     assert not pair["named"] and report["verdict"] == "explained" and report["effect"] == "slip", pair["reason"]
+
+
+@pytest.fixture(scope="module")
+def real():
+    """The committed emulators and their latent posteriors at 60 of the committed measured trials."""
+    from attainment_lite.discrepancy import load_emulators
+    from attainment_lite.runs.datasets import load_dataset
+
+    emulators = load_emulators()
+    X = load_dataset("measured").iloc[:60][list(AXES)]
+    return emulators, emulators.bases(X)
+
+
+def _covariance(basis):
+    return basis.L @ basis.L.T + np.diag(basis.d)
+
+
+def test_a_pair_with_one_effect_at_its_nominal_value_is_the_other_effect_alone_error_and_all(real):
+    from attainment_lite.discrepancy.pairs import pair_bases
+
+    emulators, bases = real
+    nominal_payload = emulators.nominal_values_["payload"]
+    pair = pair_bases(emulators, bases, "payload", nominal_payload, "angle_bias", 1.8)[0]
+    single = emulators.effect_bases(bases, "angle_bias", [1.8])[0]   # between two emulated values
+    assert np.allclose(pair.mu, single.mu, atol=1e-12)
+    assert np.allclose(np.diag(_covariance(pair)), np.diag(_covariance(single)), rtol=1e-6)
+    C = _covariance(single)
+    assert np.linalg.norm(_covariance(pair) - C) / np.linalg.norm(C) < 1e-3
+
+
+def test_with_both_effects_away_from_nominal_the_three_emulators_errors_add(real):
+    from attainment_lite.discrepancy.emulator import NOMINAL
+    from attainment_lite.discrepancy.pairs import pair_bases
+
+    emulators, bases = real
+    pair = pair_bases(emulators, bases, "payload", 16.0, "angle_bias", 2.5)[0]
+    a, b, nominal = bases[("payload", 16.0)], bases[("angle_bias", 2.5)], bases[(NOMINAL, None)]
+    assert np.allclose(pair.mu, a.mu + b.mu - nominal.mu, atol=1e-12)
+    expected = _covariance(a) + _covariance(b) + _covariance(nominal)
+    assert np.allclose(np.diag(_covariance(pair)), np.diag(expected), rtol=1e-6)
+    assert np.linalg.norm(_covariance(pair) - expected) / np.linalg.norm(expected) < 1e-2
+
+
+def test_with_the_emulators_error_one_effect_is_not_named_as_a_pair():
+    """The committed measured set (a twin with one angle bias): the pairs' marginal evidence does not beat it."""
+    from attainment_lite.discrepancy import load_emulators
+    from attainment_lite.discrepancy.likelihood import marginal_evidence
+    from attainment_lite.discrepancy.pairs import PAIR_LOG_BF, best_single_log_bf
+    from attainment_lite.runs.datasets import load_dataset
+
+    emulators = load_emulators()
+    measured = load_dataset("measured")
+    report = explain(measured, emulators, n_boot=300, seed=0)
+    pair = report["pair"]
+    assert report["verdict"] == "explained" and not pair["named"], pair["reason"]
+    marginal = marginal_evidence(measured["success"].to_numpy(bool), emulators, emulators.bases(measured[list(AXES)]))
+    assert pair["log_bf_over_single"] == pytest.approx(pair["log_bf"] - best_single_log_bf(marginal))
+    assert pair["log_bf_over_single"] < PAIR_LOG_BF

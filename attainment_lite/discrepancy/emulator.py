@@ -155,18 +155,27 @@ class EffectEmulators:
             out[key] = ErrorBasis(mu, np.zeros((len(mu), 0)), self.error_scale_ * np.asarray(var, float))
         return out
 
-    def effect_bases(self, bases: dict, effect: str, phis) -> list[ErrorBasis]:
-        """The latent at each φ of ``phis``: the blend of the two emulated neighbours' bases."""
+    def effect_nodes(self, effect: str, phis) -> tuple[list, list, np.ndarray]:
+        """Each φ's two emulated neighbours (keys of :attr:`models_`) and its weight on the upper one.
+
+        The nominal value's key is the nominal model's: the nominal simulator is one point of
+        every effect's grid.
+        """
         phis = np.asarray(phis, dtype=float)
         grid = self.grids_[effect]
         self._check_range(effect, phis)
         k = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
         w = (phis - grid[k]) / (grid[k + 1] - grid[k])
 
-        def at(value):
-            return bases[(NOMINAL, None)] if value == self.nominal_values_[effect] else bases[(effect, value)]
+        def key(value):
+            return (NOMINAL, None) if value == self.nominal_values_[effect] else (effect, float(value))
 
-        return [blend(at(grid[i]), at(grid[i + 1]), float(wi)) for i, wi in zip(k, w)]
+        return [key(grid[i]) for i in k], [key(grid[i + 1]) for i in k], w
+
+    def effect_bases(self, bases: dict, effect: str, phis) -> list[ErrorBasis]:
+        """The latent at each φ of ``phis``: the blend of the two emulated neighbours' bases."""
+        low, high, w = self.effect_nodes(effect, phis)
+        return [blend(bases[lo], bases[hi], float(wi)) for lo, hi, wi in zip(low, high, w)]
 
     def calibrate_error(self, trials: pd.DataFrame, scales=ERROR_SCALES) -> "EffectEmulators":
         """Choose κ by the held-out marginal likelihood of nominal trials the emulators never saw.
