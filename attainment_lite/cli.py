@@ -6,7 +6,7 @@
     attainment-lite sweep --adaptive --budget 100 [--eta 0.8] [--batch 2] [--acquisition global_sur]
                           [--angle-step 2.5] [--stop-f1 0.95] --seed 0 --out active.parquet [--store DIR]
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
-    attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--design-n 256]
+    attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--no-time-check] [--design-n 256]
     attainment-lite next-trials measured.csv --k 4 [--angles 5,10,15,20,25] [--same-ice] --out next.csv
     attainment-lite next-trials --start --k 8 --out first.csv
     attainment-lite fix --ice 1 --angle 13.5 --kp 0.05 --ki 1e-6 --kd 0 [--counterfactual angle_deg] [--verify 20]
@@ -188,12 +188,12 @@ def _diagnose(args) -> int:
     if not 10 <= args.design_n <= 512:
         raise ValueError(f"--design-n must lie in [10, 512] (points of the emulators' design); got {args.design_n}")
     check_n_boot(args.n_boot, "--n-boot")
-    if args.gain:
-        check_n_jobs(args.n_jobs, "--n-jobs")
+    check_n_jobs(args.n_jobs, "--n-jobs")
     measured = load_measured(args.measured)
     emulators = load_emulators()
     reasons = load_reason_model() if has_reasons(measured) else None
-    report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed, reasons=reasons)
+    report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed, reasons=reasons,
+                     check_times=args.time_check, n_jobs=args.n_jobs)
     named = report["named"]
     if args.gain and named is not None:
         from .discrepancy.held_out import gain
@@ -470,6 +470,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--no-gain", dest="gain", action="store_false",
                    help="skip the extended model's held-out gain (it re-simulates --design-n trials)")
     g.add_argument("--design-n", type=int, default=256, help="trials re-simulated by the extended simulator")
+    g.add_argument("--no-time-check", dest="time_check", action="store_false",
+                   help="skip re-simulating a named effect at the measured successes to check their trial times")
     g.add_argument("--n-jobs", type=int, default=2, help="local worker processes of the re-simulation")
     g.set_defaults(func=_diagnose)
 

@@ -29,11 +29,13 @@ explanation (the nominal simulator plus a free-form discrepancy δ(x),
 :mod:`~attainment_lite.discrepancy.other`), and measured trials that pass the model
 criticism of the extended simulator (:mod:`~attainment_lite.discrepancy.criticism`: a
 predictive check with φ refitted in every replicate, on success, cells of X and the
-reasons). Otherwise it says so: ``no_discrepancy`` (detection finds none), ``ambiguous``
+reasons) and, where the trials log their times, successes as fast as the named simulator's
+(:mod:`~attainment_lite.discrepancy.times`: the name re-simulated at the measured points).
+Otherwise it says so: ``no_discrepancy`` (detection finds none), ``ambiguous``
 (the candidates within the margin of the best, with the points of X where their
 predictions differ most, or the best and ``"other"`` when δ explains the trials as
 well), ``unexplained`` (a discrepancy that no candidate explains, that δ explains
-by the margin better, or that remains after the best one is added), or
+by the margin better, that remains after the best one is added, or whose times disagree), or
 ``explained_by_pair`` (no single effect explains it, and two at once do, by the pairs'
 margins).
 
@@ -41,7 +43,8 @@ What a name means: the catalogued effect that reproduces the measured outcomes. 
 cause outside the catalogue with the same signature in success can be named as that
 effect -- on this simulator a heavier wheel rotor reads as a lower torque limit (the
 slipping side's gain limit depends on their ratio); the reasons, and the check on them,
-catch it only some of the time.
+catch it only some of the time; the trial times tell them apart (a lower torque limit
+climbs slower, the heavier rotor does not), so the time check withdraws that name.
 
 Pairs of effects are fitted at once too (:mod:`~attainment_lite.discrepancy.pairs`); a pair
 is named only with the same margins, over the best single effect among them, and then no
@@ -61,8 +64,9 @@ from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval
 from .criticism import predictive_check
 from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
 from .other import other_log_evidence
-from .pairs import explain_pair
+from .pairs import best_single_log_bf, explain_pair
 from .reasons import has_reasons, reason_check, reason_codes, reason_profiles
+from .times import has_times, time_check
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label",
            "has_error_model"]
@@ -92,8 +96,9 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
     ``nominal_phi``, ``loglik_gain`` (ℓ(φ̂) − ℓ₀, nats), ``log_bf`` (log Bayes factor over
     the nominal simulator), ``cv_gain`` (k-fold held-out log-likelihood gain, nats) and
     ``log_bf_trialwise`` (the Bayes factor with p̂ taken as exact, which the pairs compare
-    with). For emulators with an error model ℓ integrates it (``bases``: their latent
-    posteriors at the measured points, computed when not given; ``marginal``: the marginal
+    with when the emulators have no error model). For emulators with an error model ℓ
+    integrates it (``bases``: their latent posteriors at the measured points, computed when
+    not given; ``marginal``: the marginal
     profiles, as :func:`~attainment_lite.discrepancy.detect.detect` takes them). With ``reasons``
     (a :class:`~attainment_lite.discrepancy.reasons.ReasonModel`) and a ``failure_reason`` column,
     the failures' reasons are outcomes too: their log-likelihood along φ is added to ℓ(φ) (and
@@ -162,7 +167,8 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
 
 def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
             credible: float = _CREDIBLE, profiles: dict | None = None, pairs: bool = True,
-            reasons=None, bases: dict | None = None) -> dict:
+            reasons=None, bases: dict | None = None, check_times: bool = True, time_runner=None,
+            n_jobs: int = 2) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
 
     Parameters
@@ -181,6 +187,12 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         The failure reasons' model (:func:`~attainment_lite.discrepancy.reasons.load_reason_model`),
         passed like the emulators; with it, and a ``failure_reason`` column in the table,
         the report carries the reasons' check.
+    check_times : bool, default True
+        Before a single effect is named, re-simulate it at the measured successes and check
+        their trial times (:func:`~attainment_lite.discrepancy.times.time_check`; the table
+        needs ``time_s``): a name whose times disagree at every φ of its interval is withdrawn
+        (``unexplained``). It costs up to 3 × 40 simulated trials, only when a name is given.
+    time_runner, n_jobs : the re-simulation's runner (``time_check``'s ``runner``) and workers
 
     Returns
     -------
@@ -194,8 +206,9 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         reasons at the candidates' φ̂, given ``reasons`` and a reason column; None otherwise) and
         ``pair`` (:func:`~attainment_lite.discrepancy.pairs.explain_pair`'s result when pairs were
         tried, None otherwise; a named pair makes the verdict ``explained_by_pair`` -- no *single* effect
-        explains the trials, a single name is withdrawn -- and leads its reason), and ``named``
-        (:func:`named_cause`: what the diagnosis names). The verdict reads success only.
+        explains the trials, a single name is withdrawn -- and leads its reason), ``time_check``
+        (its result when a name was checked, None otherwise), and ``named``
+        (:func:`named_cause`: what the diagnosis names).
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
@@ -213,7 +226,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
               "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
               "n_trials": int(len(y)), "detection": detection, "reason_check": None, "pair": None,
-              "named": None, "other_log_bf": None, "check": None}
+              "named": None, "other_log_bf": None, "check": None, "time_check": None}
     if with_reasons:
         report["reason_check"] = reason_check(measured, reasons, report["candidates"],
                                               n_boot=n_boot, seed=seed + 2, alpha=ALPHA)
@@ -278,11 +291,19 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           f"and {bayes_factor_text(best.log_bf - second.log_bf)} over {second.effect}. The name is the "
                           "catalogued effect that reproduces the measurements: a cause outside the catalogue with "
                           "the same signature cannot be excluded"))
+        if check_times and has_times(measured):
+            timing = time_check(measured, best.effect, sorted({best.phi_low, best.phi, best.phi_high}),
+                                runner=time_runner, n_jobs=n_jobs, seed=seed + 4)
+            report["time_check"] = timing
+            if not timing["agrees"]:
+                report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, reason=(
+                    f"{best.effect} = {best.phi:.3g} fits the successes and reasons best, but {timing['reason']}: "
+                    "a cause outside the catalogue whose successes look like this effect's"))
     if pairs:
-        # the pairs' evidence takes p̂ as exact: compared with the single effects' on the same terms
-        best_trialwise = float(candidates["log_bf_trialwise"].max())
-        pair = explain_pair(measured, emulators, best_trialwise, profiles=profiles, n_boot=n_boot,
-                            seed=seed + 3, credible=credible)
+        # the pairs read success alone: compared with the single effects' evidence on success, on the same terms
+        single = best_single_log_bf(marginal) if bases is not None else float(candidates["log_bf_trialwise"].max())
+        pair = explain_pair(measured, emulators, single, profiles=profiles, bases=bases, marginal=marginal,
+                            n_boot=n_boot, seed=seed + 3, credible=credible)
         report["pair"] = pair
         if pair["named"]:  # a single name, if any, is withdrawn: one effect does not explain the trials
             report.update(verdict="explained_by_pair", effect=None, phi=None, phi_interval=None,

@@ -16,7 +16,9 @@ the predictive check, φ refitted per replicate, when a discrepancy was detected
 :func:`~attainment_lite.discrepancy.criticism.predictive_check` (``statistics``,
 ``p_values``, ``p_value``). ``other_log_bf`` is the log Bayes factor of the explicit
 "other" explanation (:mod:`~attainment_lite.discrepancy.other`) over nominal, null when not
-computed. ``pair`` is null unless
+computed. ``time_check`` is null unless a name was checked against the trial times; then it
+is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``p_values``,
+``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``pair`` is null unless
 no single effect explained the trials; then it is the best pair of effects fitted at once
 (:func:`~attainment_lite.discrepancy.pairs.explain_pair`, without its table of every pair).
 """
@@ -28,7 +30,7 @@ import math
 
 import numpy as np
 
-from ..validation import fixed
+from ..validation import count, fixed
 
 __all__ = ["report_text", "report_json", "gain_summary"]
 
@@ -59,7 +61,8 @@ def report_json(report: dict) -> str:
     detection = report.get("detection") or {}
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
-                                      "n_trials", "reason_check", "named", "other_log_bf", "check")}
+                                      "n_trials", "reason_check", "named", "other_log_bf", "check",
+                                      "time_check")}
     pair = report.get("pair")
     out["pair"] = None if pair is None else {k: v for k, v in pair.items() if k != "pairs"}
     out["gain"] = gain_summary(report.get("gain"))
@@ -92,6 +95,11 @@ def report_text(report: dict) -> str:
         pv = ", ".join(f"{k.replace('_', ' ')} {v:.3g}" for k, v in check["p_values"].items())
         lines.append(f"check of {report['candidates'][0]['effect']} with φ refitted in every replicate: "
                      f"p = {check['p_value']:.3g} ({pv})")
+    timing = report.get("time_check")
+    if timing is not None:
+        where = count(timing["n_points"], "measured success", "measured successes")
+        verdict = "the name stands" if timing["agrees"] else "the name is withdrawn"
+        lines.append(f"trial times, re-simulated at {where}: {timing['reason']} -> {verdict}")
     rc = report.get("reason_check")
     if rc is not None:
         lines.append(f"failure reasons ({rc['n_failures']} failures) "

@@ -52,7 +52,9 @@ def false_alarms(trials: pd.DataFrame, emulators, sizes=(150, 300, 600), *, max_
             raise ValueError(f"{len(trials)} trials make no set of {n}")
         sets = [trials.iloc[order[i * n:(i + 1) * n]] for i in range(k)]
         for label, view in views.items():
-            alarms = sum(explain(s, view, n_boot=n_boot, seed=seed)["verdict"] != "no_discrepancy" for s in sets)
+            # the time check can only turn a name into "unexplained", an alarm either way: not run
+            alarms = sum(explain(s, view, n_boot=n_boot, seed=seed, check_times=False)["verdict"] != "no_discrepancy"
+                         for s in sets)
             lo, hi = wilson_interval(np.array([alarms]), np.array([k]))
             rows.append({"n": n, "evidence": label, "sets": k, "alarms": int(alarms), "rate": alarms / k,
                          "rate_low": float(lo[0]), "rate_high": float(hi[0])})
