@@ -298,7 +298,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
             if not timing["agrees"]:
                 report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, reason=(
                     f"{best.effect} = {best.phi:.3g} fits the successes and reasons best, but {timing['reason']}: "
-                    "a cause outside the catalogue whose successes look like this effect's"))
+                    "a cause outside the catalogue, or more than one cause, whose successes look like this "
+                    "effect's"))
     if pairs:
         # the pairs read success alone: compared with the single effects' evidence on success, on the same terms
         single = best_single_log_bf(marginal) if bases is not None else float(candidates["log_bf_trialwise"].max())
