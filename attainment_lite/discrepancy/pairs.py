@@ -85,16 +85,21 @@ def _pair_loglik(y: np.ndarray, za: np.ndarray, zb: np.ndarray, z0: np.ndarray) 
     return special.log_ndtr(sign * z).sum(axis=-1)
 
 
-def _coarse(profile: dict, grid: np.ndarray) -> dict:
-    """Every other φ of a single effect's fine grid, the emulated values (nominal among them) and both ends kept.
+def _thinned(phi: np.ndarray, emulated: np.ndarray, stride: int) -> np.ndarray:
+    """Which φ of a single effect's grid a pair's grid keeps: every ``stride``-th, the emulated values, both ends.
 
-    A pair's grid is the product of two; halving each makes the joint fit four times
-    cheaper, and between emulated values p̂ is interpolated linearly anyway.
+    A pair's grid is the product of two; thinning each makes the joint fit that much
+    cheaper squared, and between emulated values the latent is blended linearly anyway.
     """
-    phi = profile["phi"]
-    keep = (np.arange(len(phi)) % 2 == 0) | np.isin(phi, grid)
+    keep = (np.arange(len(phi)) % stride == 0) | np.isin(phi, emulated)
     keep[-1] = True
-    return {"phi": phi[keep], "p": profile["p"][keep]}
+    return keep
+
+
+def _coarse(profile: dict, grid: np.ndarray) -> dict:
+    """A per-trial profile on every other φ of its fine grid (see :func:`_thinned`)."""
+    keep = _thinned(profile["phi"], grid, 2)
+    return {"phi": profile["phi"][keep], "p": profile["p"][keep]}
 
 
 def _node_weights(emulators, effect: str, phis: np.ndarray, nodes: list) -> tuple[np.ndarray, np.ndarray]:
@@ -148,12 +153,6 @@ def best_single_log_bf(marginal: dict) -> float:
     return max(posterior(phi, ll)[0] for phi, ll in marginal["profiles"].values()) - marginal["l0"]
 
 
-def _marginal_grid(phi: np.ndarray, emulated: np.ndarray) -> np.ndarray:
-    keep = (np.arange(len(phi)) % _MARGINAL_STRIDE == 0) | np.isin(phi, emulated)
-    keep[-1] = True
-    return phi[keep]
-
-
 def _pair_marginal_loglik(y, emulators, bases, a, phi_a, b, phi_b) -> np.ndarray:
     """ℓ(φ_a,i, φ_b,j), the emulators' error integrated: (Ja, Jb)."""
     cells = pair_bases(emulators, bases, a, phi_a, b, phi_b)
@@ -181,7 +180,8 @@ def fit_pairs(measured: pd.DataFrame, emulators, *, profiles: dict | None = None
     if bases is not None:
         marginal = marginal_evidence(y, emulators, bases) if marginal is None else marginal
         l0 = marginal["l0"]
-        grids = {e: _marginal_grid(phi, emulators.grids_[e]) for e, (phi, _) in marginal["profiles"].items()}
+        grids = {e: phi[_thinned(phi, emulators.grids_[e], _MARGINAL_STRIDE)]
+                 for e, (phi, _) in marginal["profiles"].items()}
     else:
         profiles = profile_matrices(X, emulators) if profiles is None else profiles
         z0 = _probit(emulators.nominal_p(X))
