@@ -297,7 +297,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
             report["time_check"] = timing
             if not timing["agrees"]:
                 report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, reason=(
-                    f"{best.effect} = {best.phi:.3g} fits the successes and reasons best, but {timing['reason']}: "
+                    f"{best.effect} = {best.phi:.3g} fits best, but {timing['reason']}: "
                     "a cause outside the catalogue, or more than one cause, whose successes look like this "
                     "effect's"))
     if pairs:

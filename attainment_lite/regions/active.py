@@ -76,8 +76,9 @@ from ..validation import check_positive_int, check_probability, check_real, chec
 from .expectation_propagation import probit_tilted_moments
 from .performance_model import LAPLACE_MAX_N, PerformanceModel
 
-__all__ = ["ACQUISITIONS", "REGION_MODEL", "STABLE_F1", "STABLE_LAG", "ActiveRegionSampler", "RegionUncertainty", "acquisition_scores",
-           "allowed_angles", "fit_region_model", "region_agreement", "region_uncertainty"]
+__all__ = ["ACQUISITIONS", "REGION_MODEL", "STABLE_F1", "STABLE_LAG", "TRIALS_PER_AXIS", "ActiveRegionSampler",
+           "RegionUncertainty", "acquisition_scores", "allowed_angles", "fit_region_model", "region_agreement",
+           "region_uncertainty"]
 
 #: The acquisitions :class:`ActiveRegionSampler` knows, by name.
 ACQUISITIONS = ("straddle", "global_sur", "eavc")

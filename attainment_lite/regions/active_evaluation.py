@@ -22,7 +22,7 @@ from ..runs.designs import sobol_design
 from ..runs.sweep import run_sweep
 from ..space import AXES, DESIGN_SPACE
 from ..validation import check_positive_int, check_probability, check_seed
-from .active import ActiveRegionSampler, fit_region_model
+from .active import ActiveRegionSampler, fit_region_model, region_agreement
 
 __all__ = ["SCORING_GRID_SHAPE", "scoring_grid", "region_scores", "on_boundary", "sobol_curve", "active_curve"]
 
@@ -51,7 +51,7 @@ def region_scores(model, grid: pd.DataFrame, truth: np.ndarray, eta: float) -> d
     tp = int((inside & truth).sum())
     fp = int((inside & ~truth).sum())
     fn = int((~inside & truth).sum())
-    f1 = 2 * tp / (2 * tp + fp + fn) if (2 * tp + fp + fn) else 1.0
+    f1 = region_agreement(inside, truth)
     brier = float(np.mean((model.prob_above(grid, eta) - truth) ** 2))
     return {"f1": f1, "precision": tp / (tp + fp) if tp + fp else 1.0, "recall": tp / (tp + fn) if tp + fn else 1.0,
             "brier": brier}
