@@ -45,7 +45,22 @@ def _runner(effect, phi):
 def test_the_times_of_the_right_cause_agree():
     result = time_check(_measured(5.0), "payload", [4.9, 5.0, 5.1], runner=_runner, n_jobs=1)
     assert result["agrees"], result["reason"]
-    assert set(result["p_values"]) == {"4.9", "5", "5.1"} and all(v >= MIN_PAIRS for v in result["n_pairs"].values())
+    assert all(v >= MIN_PAIRS for v in result["n_pairs"].values())
+
+
+def test_the_check_stops_at_the_first_phi_that_agrees():
+    asked = []
+
+    def counting(effect, phi):
+        asked.append(float(phi))
+        return TimedRunner(float(phi))
+
+    result = time_check(_measured(5.0), "payload", [5.0, 7.0, 9.0], runner=counting, n_jobs=1)
+    assert result["agrees"] and asked == [5.0] and set(result["p_values"]) == {"5"}, result
+    # a φ that rejects is followed by the next; the one that agrees ends it
+    asked.clear()
+    result = time_check(_measured(5.0), "payload", [3.0, 5.0, 9.0], runner=counting, n_jobs=1)
+    assert result["agrees"] and asked == [3.0, 5.0] and result["p_values"]["3"] < 0.05, result
 
 
 def test_a_right_cause_whose_interval_straddles_the_truth_is_not_withdrawn():

@@ -9,7 +9,8 @@ limit of 50 N·m took 0.02–4.7 s longer than the nominal twin's at the same po
 
 So before a name is given, the simulator extended by it re-runs the measured points
 where the robot succeeded (at most :data:`MAX_POINTS` of them, with fresh seeds) at
-φ's mode and the ends of its interval. Where the re-run succeeded too, the differences
+φ's mode and the ends of its interval, in increasing φ, until one agrees (the rest could not
+withdraw the name then, so they are not run). Where the re-run succeeded too, the differences
 of the two times are exchangeable about zero if the named simulator is the robot's -- two
 independent draws of the same time at the same point -- so Wilcoxon's signed-rank test
 is exact for them, with no model of the time and no scale (a robot that is slow
@@ -37,7 +38,7 @@ from .evidence import ALPHA
 
 __all__ = ["MAX_POINTS", "MIN_PAIRS", "has_times", "time_check"]
 
-#: Measured successes re-simulated at each φ, at most (the check's cost: 3 × this many trials).
+#: Measured successes re-simulated at each φ, at most (the check's cost: up to 3 × this many trials).
 MAX_POINTS = 40
 #: Pairs of successes below which the check says nothing (the signed-rank test's reach).
 MIN_PAIRS = 10
@@ -68,7 +69,8 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
     -------
     dict
         ``agrees`` (bool; True when the check cannot decide), ``p_values`` and
-        ``median_shift_s`` per φ (re-run minus measured, seconds), ``n_pairs`` per φ,
+        ``median_shift_s`` per φ re-run (re-run minus measured, seconds; the φ after the
+        first that agrees are not re-run), ``n_pairs`` per φ,
         ``n_points`` re-run, and ``reason`` in words.
     """
     check_positive_int(max_points, "max_points")
@@ -92,6 +94,8 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
             p_values[key] = 1.0
         else:
             p_values[key] = float(stats.wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+        if p_values[key] >= ALPHA:
+            break  # one φ that agrees decides: the rest cannot withdraw the name
     rejected = all(p < ALPHA for p in p_values.values())
     signs = {np.sign(s) for s in shifts.values() if np.isfinite(s)}
     agrees = not (rejected and len(signs) == 1 and 0 not in signs)
