@@ -6,7 +6,8 @@
     attainment-lite sweep --adaptive --budget 100 [--eta 0.8] [--batch 2] [--acquisition global_sur]
                           [--angle-step 2.5] [--stop-f1 0.95] --seed 0 --out active.parquet [--store DIR]
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
-    attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--no-time-check] [--design-n 256]
+    attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--no-time-check] [--no-replay]
+                          [--design-n 256]
     attainment-lite next-trials measured.csv --k 4 [--angles 5,10,15,20,25] [--same-ice] --out next.csv
     attainment-lite next-trials --start --k 8 --out first.csv
     attainment-lite fix --ice 1 --angle 13.5 --kp 0.05 --ki 1e-6 --kd 0 [--counterfactual angle_deg] [--verify 20]
@@ -193,7 +194,7 @@ def _diagnose(args) -> int:
     emulators = load_emulators()
     reasons = load_reason_model() if has_reasons(measured) else None
     report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed, reasons=reasons,
-                     check_times=args.time_check, n_jobs=args.n_jobs)
+                     check_times=args.time_check, replay=args.replay, n_jobs=args.n_jobs)
     named = report["named"]
     if args.gain and named is not None:
         from .discrepancy.held_out import gain
@@ -472,6 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--design-n", type=int, default=256, help="trials re-simulated by the extended simulator")
     g.add_argument("--no-time-check", dest="time_check", action="store_false",
                    help="skip re-simulating a named effect at the measured successes to check their trial times")
+    g.add_argument("--no-replay", dest="replay", action="store_false",
+                   help="skip replaying the measured points on the nominal simulator when the emulators see "
+                        "nothing (an exact detection leg; one simulated trial per point, at most 200)")
     g.add_argument("--n-jobs", type=int, default=2, help="local worker processes of the re-simulation")
     g.set_defaults(func=_diagnose)
 

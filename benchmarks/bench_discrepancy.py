@@ -222,6 +222,12 @@ def _timing(emulators) -> dict:
     subprocess.run([sys.executable, "-m", "attainment_lite.cli", "diagnose", str(path), "--no-gain"],
                    capture_output=True, check=True)
     out["diagnose_cold_s"] = time.perf_counter() - t
+    # the same without the replay on the simulator (these nominal trials are replayed: 150 simulated trials),
+    # so the emulators' load and the evidence are timed apart from the replay (added with the replay)
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "attainment_lite.cli", "diagnose", str(path), "--no-gain", "--no-replay"],
+                   capture_output=True, check=True)
+    out["diagnose_cold_no_replay_s"] = time.perf_counter() - t
     return out
 
 

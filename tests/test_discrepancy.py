@@ -56,6 +56,8 @@ def test_a_nominal_twin_gives_no_discrepancy(emulators):
     case = HiddenCase(None, None, N_MEASURED, seed=NOMINAL_SEED)
     report = explain(simulate_case(case), emulators, n_boot=1000, seed=0)
     assert report["verdict"] == "no_discrepancy", f"ATTAINMENT_HIDDEN_SEED={SEED}: {report['reason']}"
+    replayed = report["detection"]["replay"]  # the emulators saw nothing, so the points were replayed
+    assert replayed is not None and replayed["n_points"] == N_MEASURED and replayed["reasons"]
 
 
 def test_the_simulator_extended_by_the_named_effect_predicts_held_out_trials_better(emulators):
@@ -77,7 +79,9 @@ def test_the_simulator_extended_by_the_named_effect_predicts_held_out_trials_bet
 def test_the_committed_nominal_sweeps_in_disjoint_sets_of_300_give_no_discrepancy(emulators):
     """The regression test of the false alarms that grew with n (issue #24: 9 of 32 such sets were called
     wrong when p̂ was taken as exact). The emulators' error scale κ is calibrated on these very trials, so
-    this checks the construction in-sample; the bench measures fresh nominal runs at 150, 300 and 600."""
+    this checks the construction in-sample; the bench measures fresh nominal runs at 150, 300 and 600.
+    The emulator-based legs alone: the replay on the simulator is exact by construction (tests/test_replay.py)
+    and would re-simulate 200 trials a set."""
     import pandas as pd
 
     from attainment_lite.runs.datasets import load_dataset
@@ -85,7 +89,7 @@ def test_the_committed_nominal_sweeps_in_disjoint_sets_of_300_give_no_discrepanc
     trials = pd.concat([load_dataset("sweep400"), load_dataset("sweep2000")], ignore_index=True)
     order = np.random.default_rng(2448).permutation(len(trials))
     for i in range(len(trials) // 300):
-        report = explain(trials.iloc[order[i * 300:(i + 1) * 300]], emulators, n_boot=1000, seed=0)
+        report = explain(trials.iloc[order[i * 300:(i + 1) * 300]], emulators, n_boot=1000, seed=0, replay=False)
         assert report["verdict"] == "no_discrepancy", f"set {i}: {report['reason']}"
 
 

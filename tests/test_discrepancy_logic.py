@@ -4,6 +4,7 @@ A stand-in for the fitted emulators: p̂(x | effect, φ) is a logistic curve in 
 shift depends on φ, a different x-direction per effect, so that each effect has its own
 signature. Data drawn from one of them must be named; nominal data must not alarm; data
 from a shift along a direction no effect has must not get a confident wrong name.
+The stand-ins have no simulator to replay the measured points on (``replay=False``).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ def emulators():
 @pytest.mark.parametrize("effect, phi", [("steep", 3.0), ("gain", -1.5), ("slip", 2.5)])
 def test_a_hidden_effect_is_named_with_its_value_in_the_interval(emulators, effect, phi):
     measured = draw_measured(300, seed=11, shifts={effect: phi})
-    report = explain(measured, emulators, n_boot=500, seed=0)
+    report = explain(measured, emulators, replay=False, n_boot=500, seed=0)
     assert report["verdict"] == "explained", report["reason"]
     assert report["effect"] == effect
     lo, hi = report["phi_interval"]
@@ -48,7 +49,7 @@ def test_an_effect_outside_the_catalogue_gets_no_confident_wrong_name(emulators)
     X = sobol_design(300, seed=5)[list(AXES)]
     p = special.expit(true_logit(X, {}) - 8.0 * (X["ki"].to_numpy() > 0.025))
     measured = X.assign(success=np.random.default_rng(5).random(300) < p)
-    report = explain(measured, emulators, n_boot=500, seed=0)
+    report = explain(measured, emulators, replay=False, n_boot=500, seed=0)
     assert report["verdict"] in ("unexplained", "ambiguous"), report["reason"]
 
 
@@ -74,7 +75,7 @@ def test_the_json_report_keeps_the_keys_other_tools_read(emulators):
 
     from attainment_lite.discrepancy.report import report_json, report_text
 
-    report = explain(draw_measured(200, seed=4, shifts={"slip": 2.5}), emulators, n_boot=300)
+    report = explain(draw_measured(200, seed=4, shifts={"slip": 2.5}), emulators, replay=False, n_boot=300)
     data = json.loads(report_json(report))
     assert {"verdict", "effect", "phi", "phi_interval", "p_value", "candidates", "gain", "n_trials"} <= set(data)
     assert {"effect", "phi", "loglik_gain"} <= set(data["candidates"][0])
@@ -151,7 +152,7 @@ def test_the_diagnosis_figures_draw_one_panel_per_ice_state_effect_and_model(emu
     from attainment_lite.discrepancy import figures
     from attainment_lite.discrepancy.likelihood import likelihood_profiles
     measured = draw_measured(300, seed=22, shifts={"steep": 3.0})
-    report = explain(measured, emulators, n_boot=200)
+    report = explain(measured, emulators, replay=False, n_boot=200)
     cells = report["detection"]["cells"]
     axes = figures.plot_discrepancy_cells(cells)
     framed = sum(len(ax.patches) for ax in axes)
@@ -168,3 +169,37 @@ def test_the_diagnosis_figures_draw_one_panel_per_ice_state_effect_and_model(emu
     ax = figures.plot_model_scores(table)
     assert {t.get_text() for t in ax.get_yticklabels()} == {"nominal", "extended"}
     plt.close("all")
+
+
+def test_diagnose_replays_what_the_emulators_do_not_see_unless_told_not_to(emulators, monkeypatch, tmp_path, capsys):
+    """The CLI's --no-replay reaches explain; the replay (a stand-in here) runs only when the emulators see nothing."""
+    import json
+
+    from attainment_lite import cli
+    import importlib
+
+    explain_module = importlib.import_module("attainment_lite.discrepancy.explain")
+
+    calls = []
+
+    def fake_replay(measured, **kwargs):
+        calls.append(len(measured))
+        return {"p_value": 0.001, "pooled_p": 0.001, "cells_p": 0.5, "n_points": len(measured),
+                "measured_counts": {"success": 1}, "replayed_counts": {"success": 2}, "reasons": False}
+
+    monkeypatch.setattr(emulator_module, "load_emulators", lambda: emulators)
+    monkeypatch.setattr(explain_module, "replay_test", fake_replay)
+    path = tmp_path / "nominal.csv"
+    draw_measured(150, seed=8).to_csv(path, index=False)
+    assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "a.json"), "--n-boot", "300", "--no-gain",
+                     "--no-replay"]) == 0
+    assert calls == [] and json.loads((tmp_path / "a.json").read_text())["verdict"] == "no_discrepancy"
+    assert cli.main(["diagnose", str(path), "--json", str(tmp_path / "b.json"), "--n-boot", "300", "--no-gain"]) == 0
+    data = json.loads((tmp_path / "b.json").read_text())
+    assert calls == [150] and data["detection"]["replay"]["n_points"] == 150
+    assert data["verdict"] != "no_discrepancy" and data["p_value"] == 0.003  # three legs, Bonferroni
+    assert "replayed on the nominal simulator at 150 measured points" in capsys.readouterr().out
+    # a shift the emulators see is not replayed
+    draw_measured(200, seed=6, shifts={"steep": 3.0}).to_csv(path, index=False)
+    assert cli.main(["diagnose", str(path), "--n-boot", "300", "--no-gain", "--no-time-check"]) == 0
+    assert calls == [150]

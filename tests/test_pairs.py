@@ -34,7 +34,7 @@ def test_the_pairs_probability_adds_the_effects_probit_shifts(emulators):
 
 def test_two_hidden_effects_are_named_as_the_pair_with_both_values_in_their_intervals(emulators):
     truth = {"steep": 3.0, "slip": 2.5}
-    report = explain(draw_measured(400, seed=31, shifts=truth), emulators, n_boot=500, seed=0)
+    report = explain(draw_measured(400, seed=31, shifts=truth), emulators, replay=False, n_boot=500, seed=0)
     assert report["verdict"] == "explained_by_pair" and report["effect"] is None, report["reason"]  # no single name
     pair = report["pair"]
     assert pair["named"], pair["reason"]
@@ -46,7 +46,7 @@ def test_two_hidden_effects_are_named_as_the_pair_with_both_values_in_their_inte
 
 def test_one_effect_is_not_named_as_a_pair(emulators):
     measured = draw_measured(300, seed=32, shifts={"slip": 2.5})
-    report = explain(measured, emulators, n_boot=300, seed=0)
+    report = explain(measured, emulators, replay=False, n_boot=300, seed=0)
     assert report["verdict"] == "explained" and report["effect"] == "slip"
     pair = report["pair"]
     assert not pair["named"] and pair["log_bf_over_single"] < np.log(20), pair["reason"]
@@ -55,7 +55,7 @@ def test_one_effect_is_not_named_as_a_pair(emulators):
 
 
 def test_nominal_data_tries_no_pair(emulators):
-    report = explain(draw_measured(150, seed=34), emulators, n_boot=300, seed=0)
+    report = explain(draw_measured(150, seed=34), emulators, replay=False, n_boot=300, seed=0)
     assert report["verdict"] == "no_discrepancy" and report["pair"] is None
 
 
@@ -63,7 +63,7 @@ def test_a_cause_no_pair_produces_gets_no_confident_pair(emulators):
     """The sharp drop at high Ki of the single-effect test: no effect, nor two of them, makes it."""
     X = sobol_design(300, seed=5)[list(AXES)]
     p = special.expit(true_logit(X, {}) - 8.0 * (X["ki"].to_numpy() > 0.025))
-    report = explain(X.assign(success=np.random.default_rng(5).random(300) < p), emulators, n_boot=500, seed=0)
+    report = explain(X.assign(success=np.random.default_rng(5).random(300) < p), emulators, replay=False, n_boot=500, seed=0)
     assert report["verdict"] in ("unexplained", "ambiguous")
     assert report["pair"] is not None and not report["pair"]["named"], report["pair"]["reason"]
 
@@ -84,7 +84,7 @@ def test_the_json_and_the_text_carry_the_pair(emulators):
 
     from attainment_lite.discrepancy.report import report_json, report_text
 
-    report = explain(draw_measured(400, seed=31, shifts={"steep": 3.0, "slip": 2.5}), emulators, n_boot=300, seed=0)
+    report = explain(draw_measured(400, seed=31, shifts={"steep": 3.0, "slip": 2.5}), emulators, replay=False, n_boot=300, seed=0)
     data = json.loads(report_json(report))
     assert set(data["pair"]["effects"]) == {"steep", "slip"} and "pairs" not in data["pair"]
     assert "two effects at once: " in report_text(report)
@@ -124,7 +124,7 @@ def test_a_pair_needs_a_factor_of_ten_thousand_over_the_best_single_effect(emula
     """A weaker second effect: the right pair beats the single one strongly (a factor over 20), not decisively."""
     from attainment_lite.discrepancy.pairs import PAIR_LOG_BF
 
-    report = explain(draw_measured(400, seed=31, shifts={"steep": 2.0, "slip": 2.5}), emulators, n_boot=300, seed=0)
+    report = explain(draw_measured(400, seed=31, shifts={"steep": 2.0, "slip": 2.5}), emulators, replay=False, n_boot=300, seed=0)
     pair = report["pair"]
     assert set(pair["effects"]) == {"steep", "slip"}
     assert np.log(20) < pair["log_bf_over_single"] < PAIR_LOG_BF == pytest.approx(np.log(1e4))
@@ -181,7 +181,7 @@ def test_with_the_emulators_error_one_effect_is_not_named_as_a_pair():
 
     emulators = load_emulators()
     measured = load_dataset("measured")
-    report = explain(measured, emulators, n_boot=300, seed=0)
+    report = explain(measured, emulators, replay=False, n_boot=300, seed=0)
     pair = report["pair"]
     assert report["verdict"] == "explained" and not pair["named"], pair["reason"]
     marginal = marginal_evidence(measured["success"].to_numpy(bool), emulators, emulators.bases(measured[list(AXES)]))

@@ -128,10 +128,10 @@ def test_explain_gives_no_reason_check_without_a_reason_column_and_one_with_it(m
 
     X = sobol_design(64, seed=SEED)[list(AXES)]
     measured = X.assign(success=np.arange(64) % 2 == 0)
-    assert explain(measured, _FlatEmulators(), n_boot=100, reasons=model)["reason_check"] is None
+    assert explain(measured, _FlatEmulators(), replay=False, n_boot=100, reasons=model)["reason_check"] is None
     with_reasons = measured.assign(failure_reason=np.where(measured["success"], "none", "slid_back"))
-    assert explain(with_reasons, _FlatEmulators(), n_boot=100)["reason_check"] is None  # no model, no check
-    report = explain(with_reasons, _FlatEmulators(), n_boot=100, reasons=model)
+    assert explain(with_reasons, _FlatEmulators(), replay=False, n_boot=100)["reason_check"] is None  # no model, no check
+    report = explain(with_reasons, _FlatEmulators(), replay=False, n_boot=100, reasons=model)
     rc = report["reason_check"]
     assert rc["n_failures"] == 32 and rc["counts"]["slid_back"] == 32
     assert rc["best_effect"] == report["candidates"][0]["effect"]

@@ -417,7 +417,10 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
     ``history`` (a table: ``batch``, ``n_trials``, ``verdict``, ``named``, ``information`` of
     the batch that followed, and P(cause) columns), ``measured`` (every trial), ``report``
     (the last diagnosis; None while the trials hold one outcome only) and ``stopped`` (why).
-    ``progress`` is called with each history row.
+    ``progress`` is called with each history row. The batches' diagnoses read the emulators
+    alone; the last one, when it names nothing, also replays the trials on the nominal
+    simulator (:mod:`~attainment_lite.discrepancy.replay`): one test of the final set, where
+    a replay at every batch would add up the false alarms of repeated looks.
     """
     k, budget, seed = check_positive_int(k, "k"), check_positive_int(budget, "budget"), check_seed(seed)
     rows, report = [], None
@@ -440,7 +443,10 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
             checked = validate_measured(measured[["trial_id", *[c for c in columns if c in measured.columns]]],
                                         min_trials=1, both_outcomes=False)
         both = 0 < checked["success"].sum() < len(checked)  # a diagnosis needs both outcomes; the design does not
-        report = explain(checked, emulators, n_boot=n_boot, seed=seed, reasons=reasons, pairs=False) if both else None
+        # the replay on the simulator is one test of the final trials, not one per batch (repeated looks
+        # at a growing set would add up their false alarms): the loop's diagnoses read the emulators alone
+        report = explain(checked, emulators, n_boot=n_boot, seed=seed, reasons=reasons, pairs=False,
+                         replay=False) if both else None
         reason = should_stop(report, None, len(checked), budget=budget, min_information=min_information)
         nxt, information = None, None
         if reason is None:
@@ -454,6 +460,8 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
                 nxt = start_trials(len(nxt), constraints=constraints, seed=seed + 1000 + batch)
         else:
             probs = cause_posterior(checked, emulators, reasons=reasons).cause_probabilities()
+        if reason is not None and both and report["named"] is None:  # the last diagnosis: the replay included
+            report = explain(checked, emulators, n_boot=n_boot, seed=seed, reasons=reasons, pairs=False)
         rows.append({"batch": batch, "n_trials": len(checked), "verdict": None if report is None else report["verdict"],
                      "named": None if report is None else report["named"],
                      "information": information,

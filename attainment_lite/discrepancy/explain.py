@@ -20,7 +20,10 @@ prior's range:
 When the trials carry their failure reasons and the reason model is given, the reasons
 are outcomes of the likelihood too (:mod:`~attainment_lite.discrepancy.reasons`): φ, its
 interval and the Bayes factors read success and reasons together (stall, slide back and
-slip off sideways separate causes that success cannot). The detection reads success alone.
+slip off sideways separate causes that success cannot). The detection's emulator-based
+legs read success alone; where they see nothing, the measured points are replayed on the
+nominal simulator (:mod:`~attainment_lite.discrepancy.replay`), an exact test of success
+and reasons together that carries none of the emulators' error.
 
 The verdict (:func:`explain`) names an effect only with a clear margin: strong
 evidence (log Bayes factor ≥ :data:`STRONG_LOG_BF`, i.e. a factor of 20) over the
@@ -66,6 +69,7 @@ from .likelihood import has_error_model, log_likelihood, marginal_evidence, prof
 from .other import other_log_evidence
 from .pairs import best_single_log_bf, explain_pair
 from .reasons import has_reasons, reason_check, reason_codes, reason_profiles
+from .replay import replay_test, with_replay
 from .times import has_times, time_check
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label",
@@ -168,7 +172,7 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
 def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
             credible: float = _CREDIBLE, profiles: dict | None = None, pairs: bool = True,
             reasons=None, bases: dict | None = None, check_times: bool = True, time_runner=None,
-            n_jobs: int = 2) -> dict:
+            replay: bool = True, replay_runner=None, n_jobs: int = 2) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
 
     Parameters
@@ -192,7 +196,15 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         their trial times (:func:`~attainment_lite.discrepancy.times.time_check`; the table
         needs ``time_s``): a name whose times disagree at every φ of its interval is withdrawn
         (``unexplained``). It costs up to 3 × 40 simulated trials, only when a name is given.
-    time_runner, n_jobs : the re-simulation's runner (``time_check``'s ``runner``) and workers
+    replay : bool, default True
+        When the emulator-based legs do not already detect a discrepancy, replay the measured
+        points on the nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`):
+        an exact third leg of the detection, with none of the emulators' error (one simulated
+        trial per point, at most :data:`~attainment_lite.discrepancy.replay.MAX_POINTS`). Pass
+        False where the emulators are not of the simulator that ``run_sweep`` runs (a test's
+        stand-ins) or the outcomes were drawn from the emulators themselves.
+    time_runner, replay_runner, n_jobs : the re-simulations' runners (``time_check``'s and
+        ``replay_test``'s ``runner``) and workers
 
     Returns
     -------
@@ -218,6 +230,10 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     marginal = None if bases is None else marginal_evidence(y, emulators, bases)
     detection = detect(measured, emulators, n_boot=n_boot, seed=seed, profiles=profiles, bases=bases,
                        marginal=marginal)
+    if replay:  # skipped where the emulators' legs alone detect: the replay could only lower p further
+        needed = 3 * min(detection["deviance_p"], detection["catalogue_lr_p"]) >= ALPHA
+        detection = with_replay(detection, replay_test(measured, runner=replay_runner, n_boot=n_boot, seed=seed + 5,
+                                                       n_jobs=n_jobs) if needed else None)
     with_reasons = reasons is not None and has_reasons(measured)
     candidates = fit_effects(measured, emulators, profiles=profiles, seed=seed, credible=credible, bases=bases,
                              marginal=marginal, reasons=reasons if with_reasons else None)

@@ -118,8 +118,9 @@ def power_curve(emulators, effect: str, phis, ns, *, n_rep: int = 20, seed: int 
                 P = emulators.p_matrix(X, effect, phis)
                 for i in range(len(phis)):
                     measured = X.assign(success=uniforms[:n] < P[i])
+                    # outcomes drawn from the emulators, not the simulator: no replay on the simulator
                     report = explain(measured, emulators, n_boot=n_boot, seed=rep_seed, profiles=profiles,
-                                     bases=bases)
+                                     bases=bases, replay=False)
                     is_explained = report["verdict"] == "explained"
                     named[i, j] += is_explained and report["effect"] == effect
                     wrong[i, j] += is_explained and report["effect"] != effect

@@ -16,7 +16,10 @@ the predictive check, φ refitted per replicate, when a discrepancy was detected
 :func:`~attainment_lite.discrepancy.criticism.predictive_check` (``statistics``,
 ``p_values``, ``p_value``). ``other_log_bf`` is the log Bayes factor of the explicit
 "other" explanation (:mod:`~attainment_lite.discrepancy.other`) over nominal, null when not
-computed. ``time_check`` is null unless a name was checked against the trial times; then it
+computed. ``detection.replay`` is null unless the measured points were replayed on the
+nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_value``,
+``pooled_p``, ``cells_p``, ``n_points``, ``measured_counts``, ``replayed_counts``,
+``reasons``); ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
 is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``p_values``,
 ``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``pair`` is null unless
 no single effect explained the trials; then it is the best pair of effects fitted at once
@@ -78,6 +81,12 @@ def report_text(report: dict) -> str:
              f"{report['n_trials']} measured trials; detection p = {report['p_value']:.3g}"]
     cells = report["detection"]["cells"]
     wrong = cells[cells["p_value"] < 0.05].sort_values("p_value")
+    replayed = report["detection"].get("replay")
+    if replayed is not None:
+        shown = lambda c: ", ".join(f"{k} {v}" for k, v in c.items())  # noqa: E731
+        lines.append(f"  replayed on the nominal simulator at {replayed['n_points']} measured points: p = "
+                     f"{replayed['p_value']:.3g} (measured: {shown(replayed['measured_counts'])}; replayed: "
+                     f"{shown(replayed['replayed_counts'])})")
     for row in wrong.head(5).itertuples():
         lines.append(f"  where: {'ice' if row.ice else 'no ice'}, angle {row.angle_deg}°, Kp {row.kp}: "
                      f"measured {row.measured_rate:.2f} ({row.measured_low:.2f}–{row.measured_high:.2f}) "

@@ -4,7 +4,10 @@ A diagnosis is only as good as its behaviour on a robot that *is* the simulator.
 nominal trials are cut into disjoint random sets of each size and diagnosed, once
 with the evidence that counts the emulators' own error and once with p̂ taken as
 exact (:class:`ExactView`, the diagnosis as it was before; the same emulators' point
-predictions), so a chapter or a user can see the false-alarm rate at their own n.
+predictions), so a chapter or a user can see the false-alarm rate at their own n. These
+are the emulator-based legs' false alarms: the replay on the simulator
+(:mod:`~attainment_lite.discrepancy.replay`), the diagnosis's third leg, is exact by its
+construction and is not re-run here (a simulated trial a point).
 """
 
 from __future__ import annotations
@@ -52,9 +55,10 @@ def false_alarms(trials: pd.DataFrame, emulators, sizes=(150, 300, 600), *, max_
             raise ValueError(f"{len(trials)} trials make no set of {n}")
         sets = [trials.iloc[order[i * n:(i + 1) * n]] for i in range(k)]
         for label, view in views.items():
-            # the time check can only turn a name into "unexplained", an alarm either way: not run
-            alarms = sum(explain(s, view, n_boot=n_boot, seed=seed, check_times=False)["verdict"] != "no_discrepancy"
-                         for s in sets)
+            # the time check can only turn a name into "unexplained", an alarm either way: not run; the
+            # replay is exact on its own (level α/3 by construction) and costs a trial a point: not run
+            alarms = sum(explain(s, view, n_boot=n_boot, seed=seed, check_times=False, replay=False)["verdict"]
+                         != "no_discrepancy" for s in sets)
             lo, hi = wilson_interval(np.array([alarms]), np.array([k]))
             rows.append({"n": n, "evidence": label, "sets": k, "alarms": int(alarms), "rate": alarms / k,
                          "rate_low": float(lo[0]), "rate_high": float(hi[0])})

@@ -1,0 +1,124 @@
+"""Detect by replaying the measured points on the nominal simulator: an exact test with no emulator in it.
+
+H0 says the robot *is* the nominal simulator. The simulator is cheap (about 0.14 s a
+trial), so a fresh trial of it at a measured point x_i is, under H0, a second draw of the
+very outcome the robot produced there: the pair (measured, replayed) is exchangeable,
+and swapping the two within any pair leaves their joint law unchanged. A permutation
+test that swaps within pairs (a sign-flip test, as McNemar's for one binary outcome) is
+therefore exact at every n and on every design -- clustered, repeated points, a lab's
+corner of X -- and carries none of the emulators' error, which the emulator-based legs of
+:func:`~attainment_lite.discrepancy.detect.detect` must count and so pay for in power.
+
+An outcome is a category: success, or the failure's reason when the trials carry
+reasons (a robot that fails as often but slips off the side where the simulator slides
+back differs). Two statistics, each Σ (m − r)² / (m + r) over categories (m measured, r
+replayed; a sum of discordant counts, as Stuart and Maxwell's): *pooled* over X (a change
+of success or of reasons anywhere), and *per cell* of ice × angle × Kp (the cells of
+:func:`~attainment_lite.discrepancy.detect.discrepancy_cells`: a change in one place that
+another place offsets); their p-values by the same sign flips, combined by Bonferroni.
+
+Cost: one simulated trial per measured point, at most :data:`MAX_POINTS` of them (a
+random subset beyond that, drawn by the seed; the test stays exact on it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..runs.designs import points_design
+from ..runs.sweep import run_sweep
+from ..space import AXES
+from ..validation import check_positive_int, check_seed
+from .detect import ANGLE_EDGES, KP_EDGES, DetectionResult, check_n_boot
+from .reasons import REASONS, has_reasons, reason_codes
+
+__all__ = ["MAX_POINTS", "replay_test", "with_replay"]
+
+#: Measured points replayed at most (the test's cost, in simulated trials).
+MAX_POINTS = 200
+
+
+def _categories(table: pd.DataFrame, use_reasons: bool) -> np.ndarray:
+    """Each trial's outcome as a code: −1 a success, else its failure reason's index in :data:`REASONS` (0 without reasons)."""
+    if use_reasons:
+        return reason_codes(table)  # each row's reason checked against its outcome, as for the evidence
+    return np.where(table["success"].to_numpy(bool), -1, 0)
+
+
+def _cells(points: pd.DataFrame) -> np.ndarray:
+    angle = np.digitize(points["angle_deg"].to_numpy(float), ANGLE_EDGES[1:-1])
+    kp = np.digitize(points["kp"].to_numpy(float), KP_EDGES[1:-1])
+    ice = points["ice"].to_numpy(int)
+    return (ice * (len(ANGLE_EDGES) - 1) + angle) * (len(KP_EDGES) - 1) + kp
+
+
+def _statistic(diff: np.ndarray, total: np.ndarray) -> np.ndarray:
+    keep = total > 0
+    return np.sum(diff[..., keep] ** 2 / total[keep], axis=-1)
+
+
+def _sign_flip_p(D: np.ndarray, signs: np.ndarray) -> float:
+    """P(T* ≥ T) under within-pair swaps; D: (pairs, categories) of measured minus replayed indicators."""
+    total = np.abs(D).sum(axis=0)  # discordant pairs touching each category: invariant under swaps
+    observed = _statistic(D.sum(axis=0), total)
+    replicates = _statistic(signs @ D, total)
+    return float((1 + np.sum(replicates >= observed - 1e-9)) / (1 + len(signs)))
+
+
+def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed: int = 0, n_jobs: int = 2,
+                max_points: int = MAX_POINTS, use_reasons: bool | None = None) -> dict:
+    """Exact test of "the robot is the nominal simulator" by replaying its points (see the module docstring).
+
+    Parameters
+    ----------
+    measured : the measured trials (checked; ``failure_reason`` optional)
+    runner : trial runner, optional
+        The nominal simulator (``run_sweep``'s default) unless a test passes its stand-in.
+    n_boot : sign-flip replicates (at least :func:`~attainment_lite.discrepancy.detect.min_n_boot`)
+    seed, n_jobs : the replay's seeds and the subset drawn, and the sweep's workers
+    max_points : measured points replayed at most
+    use_reasons : compare failure reasons too (default: when the table has a ``failure_reason`` column)
+
+    Returns
+    -------
+    dict
+        ``p_value`` (Bonferroni of the two), ``pooled_p`` and ``cells_p``, ``n_points``
+        replayed, ``measured_counts`` and ``replayed_counts`` per category, ``reasons`` (whether
+        reasons were compared).
+    """
+    n_boot = check_n_boot(n_boot)
+    check_positive_int(max_points, "max_points")
+    rng = np.random.default_rng(check_seed(seed))
+    if use_reasons is None:
+        use_reasons = has_reasons(measured)
+    table = measured
+    if len(table) > max_points:
+        table = table.iloc[np.sort(rng.choice(len(table), max_points, replace=False))]
+    table = table.reset_index(drop=True)
+    design = points_design(table[list(AXES)], seed=int(rng.integers(2**31 - 1)))
+    replayed = run_sweep(design, runner=runner, n_jobs=n_jobs, progress=False)
+    mine, theirs = _categories(table, use_reasons), _categories(replayed, use_reasons)
+    labels = np.unique(np.concatenate([mine, theirs]))
+    D = (mine[:, None] == labels).astype(float) - (theirs[:, None] == labels).astype(float)
+    cells = _cells(table)
+    cell_ids = np.unique(cells)
+    D_cells = (D[:, None, :] * (cells[:, None] == cell_ids)[..., None]).reshape(len(D), -1)
+    signs = rng.choice([-1.0, 1.0], size=(n_boot, len(D)))
+    pooled_p, cells_p = _sign_flip_p(D, signs), _sign_flip_p(D_cells, signs)
+    name = lambda k: "success" if k < 0 else (REASONS[k] if use_reasons else "failure")  # noqa: E731
+    count = lambda c: {name(int(k)): int(np.sum(c == k)) for k in labels}  # noqa: E731
+    return {"p_value": min(1.0, 2 * min(pooled_p, cells_p)), "pooled_p": pooled_p, "cells_p": cells_p,
+            "n_points": int(len(table)), "measured_counts": count(mine), "replayed_counts": count(theirs),
+            "reasons": bool(use_reasons)}
+
+
+def with_replay(detection: dict, replay: dict | None) -> DetectionResult:
+    """The detection with the replay as its third leg: p three times the smallest leg's (Bonferroni).
+
+    ``replay`` None: not run (the emulators' legs alone reached the level, where the
+    replay could only lower p); the bound then stands on those two legs.
+    """
+    legs = [detection["deviance_p"], detection["catalogue_lr_p"]] + ([] if replay is None else [replay["p_value"]])
+    return DetectionResult({**detection, "p_value": float(min(1.0, 3 * min(legs))), "replay": replay,
+                            "replay_p": None if replay is None else replay["p_value"]})

@@ -1,0 +1,94 @@
+"""The replay on the nominal simulator: exact under H0, and it sees what the emulators cannot.
+
+A stand-in simulator makes the outcomes: a trial succeeds with probability
+``sigmoid((20 − angle) / 3)`` and fails by sliding back on ice and by stalling off it; a
+"robot" is the same stand-in with one thing changed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from attainment_lite.discrepancy.replay import replay_test, with_replay
+from attainment_lite.runs.designs import sobol_design
+from attainment_lite.runs.sweep import run_sweep
+from attainment_lite.space import AXES
+
+
+@dataclass(frozen=True)
+class StandIn:
+    """Succeeds below about 20° (a shift moves it); fails by ``reason_ice`` on ice, ``reason_dry`` off it."""
+
+    shift_deg: float = 0.0
+    reason_ice: str = "slid_back"
+    reason_dry: str = "stalled"
+    shift_where_kp_below: float | None = None  # the shift only where Kp < this, its opposite elsewhere
+
+    def __call__(self, ice, angle_deg, kp, ki, kd, seed, *, record=False):
+        from attainment_lite.sim.trial import TrialResult
+
+        shift = self.shift_deg
+        if self.shift_where_kp_below is not None and kp >= self.shift_where_kp_below:
+            shift = -shift
+        p = 1.0 / (1.0 + np.exp(-(20.0 + shift - angle_deg) / 3.0))
+        ok = bool(np.random.default_rng(seed).random() < p)
+        reason = "none" if ok else (self.reason_ice if ice else self.reason_dry)
+        return TrialResult(ok, reason, 5.0, 1.0, 1.0 if ok else 0.4, 0.0)
+
+
+def _measured(robot: StandIn, n: int, seed: int) -> pd.DataFrame:
+    trials = run_sweep(sobol_design(n, seed=seed), runner=robot, n_jobs=1, progress=False)
+    table = trials[[*AXES, "success", "failure_reason", "time_s"]].copy()
+    table["failure_reason"] = table["failure_reason"].astype(str)
+    return table
+
+
+def test_a_robot_that_is_the_simulator_is_rejected_at_about_the_level():
+    p = np.array([replay_test(_measured(StandIn(), 60, seed=s), runner=StandIn(), n_boot=200, seed=s,
+                              n_jobs=1)["p_value"] for s in range(30)])
+    # exact: P(p ≤ α) ≤ α for each leg; Bonferroni makes the pair conservative
+    assert np.mean(p < 0.05) <= 0.1 and 0.35 <= np.mean(p) <= 0.9, np.round(p, 3)
+
+
+def test_a_robot_that_fails_more_often_is_detected():
+    result = replay_test(_measured(StandIn(shift_deg=-5.0), 150, seed=1), runner=StandIn(), n_boot=500, seed=0,
+                         n_jobs=1)
+    assert result["p_value"] < 0.01, result
+    assert result["measured_counts"]["success"] < result["replayed_counts"]["success"]
+
+
+def test_reasons_that_differ_are_seen_only_when_the_reasons_are_compared():
+    robot = StandIn(reason_ice="slipped_off_side")  # fails as often, but slips off the side on ice
+    with_reasons, success_only = [], []
+    for s in range(8):
+        measured = _measured(robot, 150, seed=s)
+        with_reasons.append(replay_test(measured, runner=StandIn(), n_boot=500, seed=s, n_jobs=1))
+        success_only.append(replay_test(measured, runner=StandIn(), n_boot=500, seed=s, n_jobs=1, use_reasons=False))
+    assert all(r["reasons"] and r["p_value"] < 0.01 for r in with_reasons), [r["p_value"] for r in with_reasons]
+    p = np.array([r["p_value"] for r in success_only])  # success alone: uniform-ish, as under H0
+    assert not any(r["reasons"] for r in success_only) and np.mean(p) > 0.25 and np.sum(p < 0.05) <= 2, p
+
+
+def test_a_change_that_cancels_over_x_is_seen_by_the_cells():
+    # easier at low Kp, harder at high Kp: about as many successes in all, different ones per cell
+    robot = StandIn(shift_deg=6.0, shift_where_kp_below=1.0)
+    result = replay_test(_measured(robot, 200, seed=3), runner=StandIn(), n_boot=500, seed=0, n_jobs=1,
+                         use_reasons=False)
+    assert result["cells_p"] < 0.01 and result["cells_p"] < result["pooled_p"], result
+
+
+def test_many_trials_are_replayed_on_a_subset_and_the_legs_combine_by_bonferroni():
+    result = replay_test(_measured(StandIn(), 80, seed=4), runner=StandIn(), n_boot=100, seed=0, n_jobs=1,
+                         max_points=50)
+    assert result["n_points"] == 50 and sum(result["replayed_counts"].values()) == 50
+    detection = {"deviance_p": 0.2, "catalogue_lr_p": 0.5, "p_value": 0.4}
+    assert with_replay(detection, {"p_value": 0.01})["p_value"] == pytest.approx(0.03)
+    assert with_replay(detection, None)["p_value"] == pytest.approx(0.6) and with_replay(detection, None)["replay"] is None
+    with pytest.raises(ValueError, match="max_points"):
+        replay_test(_measured(StandIn(), 20, seed=4), runner=StandIn(), max_points=0)
+    with pytest.raises(ValueError, match="n_boot"):
+        replay_test(_measured(StandIn(), 20, seed=4), runner=StandIn(), n_boot=10)
