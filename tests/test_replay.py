@@ -92,3 +92,15 @@ def test_many_trials_are_replayed_on_a_subset_and_the_legs_combine_by_bonferroni
         replay_test(_measured(StandIn(), 20, seed=4), runner=StandIn(), max_points=0)
     with pytest.raises(ValueError, match="n_boot"):
         replay_test(_measured(StandIn(), 20, seed=4), runner=StandIn(), n_boot=10)
+
+
+def test_a_name_is_confirmed_by_replaying_it_and_withdrawn_when_no_phi_replays_the_outcomes():
+    from attainment_lite.discrepancy.replay import confirm_by_replay
+
+    measured = _measured(StandIn(shift_deg=-5.0), 150, seed=5)
+    make = lambda effect, phi: StandIn(shift_deg=float(phi))  # noqa: E731  (the "effect" shifts the boundary)
+    right = confirm_by_replay(measured, "angle_bias", [-6.0, -5.0, -4.0], runner=make, n_boot=500, n_jobs=1)
+    assert right["agrees"] and len(right["p_values"]) <= 3 and "replays the measured outcomes (" in right["reason"]
+    wrong = confirm_by_replay(measured, "angle_bias", [2.0, 3.0, 4.0], runner=make, n_boot=500, n_jobs=1)
+    assert not wrong["agrees"] and len(wrong["p_values"]) == 3 and max(wrong["p_values"].values()) < 0.05
+    assert "differently at every φ" in wrong["reason"]

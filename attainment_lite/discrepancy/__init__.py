@@ -15,6 +15,9 @@ Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnos
   and the check of the measured failures' reasons under each candidate (success alone cannot separate some causes);
 - :mod:`~attainment_lite.discrepancy.detect`: the test of "measured = nominal simulator",
   and where they differ;
+- :mod:`~attainment_lite.discrepancy.replay`: the same test's exact leg, the measured points
+  replayed on the nominal simulator (no emulator, so none of its error);
+- :mod:`~attainment_lite.discrepancy.times`: a named cause's trial times, checked by re-simulating it;
 - :mod:`~attainment_lite.discrepancy.explain`: each effect's φ fitted, compared by Bayes
   factors and held-out likelihood, and a verdict that names a cause only with a margin;
 - :mod:`~attainment_lite.discrepancy.pairs`: two effects fitted at once (probit shifts added),
@@ -39,10 +42,11 @@ from .held_out import gain
 from .pairs import explain_pair, fit_pairs
 from .power import power_curve, trials_needed
 from .reasons import ReasonModel, load_reason_model, reason_check, reason_log_likelihood
+from .replay import replay_test
 from .trust import ExactView, false_alarms, interval_coverage
 
 __all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explain", "VERDICTS",
            "power_curve", "trials_needed",
            "fit_pairs", "explain_pair", "Extension", "extend", "gain",
-           "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check",
+           "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check", "replay_test",
            "ExactView", "false_alarms", "interval_coverage"]

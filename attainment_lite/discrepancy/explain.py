@@ -69,7 +69,7 @@ from .likelihood import has_error_model, log_likelihood, marginal_evidence, prof
 from .other import other_log_evidence
 from .pairs import best_single_log_bf, explain_pair
 from .reasons import has_reasons, reason_check, reason_codes, reason_profiles
-from .replay import replay_test, with_replay
+from .replay import confirm_by_replay, replay_test, with_replay
 from .times import has_times, time_check
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label",
@@ -203,8 +203,12 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         trial per point, at most :data:`~attainment_lite.discrepancy.replay.MAX_POINTS`). Pass
         False where the emulators are not of the simulator that ``run_sweep`` runs (a test's
         stand-ins) or the outcomes were drawn from the emulators themselves.
-    time_runner, replay_runner, n_jobs : the re-simulations' runners (``time_check``'s and
-        ``replay_test``'s ``runner``) and workers
+        When the replay is what detected the discrepancy, a name must also replay the measured
+        outcomes at some φ of its interval
+        (:func:`~attainment_lite.discrepancy.replay.confirm_by_replay`), or it is withdrawn.
+    time_runner, replay_runner, n_jobs : the re-simulations' runners (callable(effect, φ) -> runner
+        for the named effect's, as ``time_check``'s ``runner``; the nominal one for ``replay_test``)
+        and workers
 
     Returns
     -------
@@ -219,7 +223,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         ``pair`` (:func:`~attainment_lite.discrepancy.pairs.explain_pair`'s result when pairs were
         tried, None otherwise; a named pair makes the verdict ``explained_by_pair`` -- no *single* effect
         explains the trials, a single name is withdrawn -- and leads its reason), ``time_check``
-        (its result when a name was checked, None otherwise), and ``named``
+        (its result when a name was checked, None otherwise), ``replay_check`` (the name replayed,
+        when the replay had detected the discrepancy; None otherwise), and ``named``
         (:func:`named_cause`: what the diagnosis names).
     """
     X = measured[list(AXES)]
@@ -242,7 +247,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
               "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
               "n_trials": int(len(y)), "detection": detection, "reason_check": None, "pair": None,
-              "named": None, "other_log_bf": None, "check": None, "time_check": None}
+              "named": None, "other_log_bf": None, "check": None, "time_check": None, "replay_check": None}
     if with_reasons:
         report["reason_check"] = reason_check(measured, reasons, report["candidates"],
                                               n_boot=n_boot, seed=seed + 2, alpha=ALPHA)
@@ -316,6 +321,15 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                     f"{best.effect} = {best.phi:.3g} fits best, but {timing['reason']}: "
                     "a cause outside the catalogue, or more than one cause, whose successes look like this "
                     "effect's"))
+        if report["verdict"] == "explained" and detection.get("replay") is not None:
+            # the replay saw what the emulators did not: the name must answer it on the same terms
+            confirm = confirm_by_replay(measured, best.effect, sorted({best.phi_low, best.phi, best.phi_high}),
+                                        runner=time_runner, n_boot=n_boot, seed=seed + 6, n_jobs=n_jobs)
+            report["replay_check"] = confirm
+            if not confirm["agrees"]:
+                report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, reason=(
+                    f"{best.effect} = {best.phi:.3g} fits best, but {confirm['reason']}: a cause outside "
+                    "the catalogue, or more than one cause"))
     if pairs:
         # the pairs read success alone: compared with the single effects' evidence on success, on the same terms
         single = best_single_log_bf(marginal) if bases is not None else float(candidates["log_bf_trialwise"].max())

@@ -17,6 +17,11 @@ of success or of reasons anywhere), and *per cell* of ice × angle × Kp (the ce
 :func:`~attainment_lite.discrepancy.detect.discrepancy_cells`: a change in one place that
 another place offsets); their p-values by the same sign flips, combined by Bonferroni.
 
+When the replay is what saw the discrepancy, a name must answer it on the same terms
+(:func:`confirm_by_replay`): the simulator extended by the named effect is replayed at φ̂
+and the ends of its interval, and the name stands only if the measured outcomes agree
+with it at one of them.
+
 Cost: one simulated trial per measured point, at most :data:`MAX_POINTS` of them (a
 random subset beyond that, drawn by the seed; the test stays exact on it).
 """
@@ -28,12 +33,14 @@ import pandas as pd
 
 from ..runs.designs import points_design
 from ..runs.sweep import run_sweep
+from ..sim.effects import Twin
 from ..space import AXES
 from ..validation import check_positive_int, check_seed
 from .detect import ANGLE_EDGES, KP_EDGES, DetectionResult, check_n_boot
+from .evidence import ALPHA
 from .reasons import REASONS, has_reasons, reason_codes
 
-__all__ = ["MAX_POINTS", "replay_test", "with_replay"]
+__all__ = ["MAX_POINTS", "replay_test", "with_replay", "confirm_by_replay"]
 
 #: Measured points replayed at most (the test's cost, in simulated trials).
 MAX_POINTS = 200
@@ -122,3 +129,31 @@ def with_replay(detection: dict, replay: dict | None) -> DetectionResult:
     legs = [detection["deviance_p"], detection["catalogue_lr_p"]] + ([] if replay is None else [replay["p_value"]])
     return DetectionResult({**detection, "p_value": float(min(1.0, 3 * min(legs))), "replay": replay,
                             "replay_p": None if replay is None else replay["p_value"]})
+
+
+def confirm_by_replay(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_boot: int = 2000, seed: int = 0,
+                      n_jobs: int = 2, max_points: int = MAX_POINTS) -> dict:
+    """Whether the simulator extended by ``effect`` replays the measured outcomes at some φ of ``phis``.
+
+    The replay test of the module, with the extended simulator in the nominal one's place,
+    at each φ in turn until one agrees (p ≥ α; the rest could not withdraw the name then).
+    The test is exact at the true φ, and φ̂ is an estimate, so a name is withdrawn only when
+    every φ of its interval disagrees. ``runner``: callable(effect, φ) -> trial runner
+    (default :class:`~attainment_lite.sim.effects.Twin`).
+
+    Returns ``agrees``, ``p_values`` per φ replayed, and ``reason`` in words.
+    """
+    make = runner if runner is not None else (lambda e, v: Twin({e: float(v)}))
+    p_values = {}
+    for k, phi in enumerate(phis):
+        result = replay_test(measured, runner=make(effect, phi), n_boot=n_boot, seed=seed + k, n_jobs=n_jobs,
+                             max_points=max_points)
+        p_values[f"{float(phi):.6g}"] = result["p_value"]
+        if result["p_value"] >= ALPHA:
+            break
+    agrees = any(p >= ALPHA for p in p_values.values())
+    words = ", ".join(f"φ = {k}: p = {v:.2g}" for k, v in p_values.items())
+    reason = (f"the simulator extended by {effect} replays the measured outcomes ({words})" if agrees else
+              f"the simulator extended by {effect} replays the measured outcomes differently at every φ of its "
+              f"interval ({words})")
+    return {"agrees": bool(agrees), "p_values": p_values, "reason": reason}

@@ -21,7 +21,10 @@ nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_
 ``pooled_p``, ``cells_p``, ``n_points``, ``measured_counts``, ``replayed_counts``,
 ``reasons``); ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
 is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``p_values``,
-``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``pair`` is null unless
+``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``replay_check`` is null unless
+a name was given where the replay had detected the discrepancy; then it is
+:func:`~attainment_lite.discrepancy.replay.confirm_by_replay`'s result (``agrees``,
+``p_values`` per φ, ``reason``). ``pair`` is null unless
 no single effect explained the trials; then it is the best pair of effects fitted at once
 (:func:`~attainment_lite.discrepancy.pairs.explain_pair`, without its table of every pair).
 """
@@ -65,7 +68,7 @@ def report_json(report: dict) -> str:
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
                                       "n_trials", "reason_check", "named", "other_log_bf", "check",
-                                      "time_check")}
+                                      "time_check", "replay_check")}
     pair = report.get("pair")
     out["pair"] = None if pair is None else {k: v for k, v in pair.items() if k != "pairs"}
     out["gain"] = gain_summary(report.get("gain"))
@@ -109,6 +112,10 @@ def report_text(report: dict) -> str:
         where = count(timing["n_points"], "measured success", "measured successes")
         verdict = "the name stands" if timing["agrees"] else "the name is withdrawn"
         lines.append(f"trial times, re-simulated at {where}: {timing['reason']} -> {verdict}")
+    confirm = report.get("replay_check")
+    if confirm is not None:
+        lines.append(f"the name replayed at the measured points: {confirm['reason']} -> "
+                     f"{'the name stands' if confirm['agrees'] else 'the name is withdrawn'}")
     rc = report.get("reason_check")
     if rc is not None:
         lines.append(f"failure reasons ({rc['n_failures']} failures) "
