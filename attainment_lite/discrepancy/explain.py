@@ -317,19 +317,16 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                                 runner=time_runner, n_jobs=n_jobs, seed=seed + 4)
             report["time_check"] = timing
             if not timing["agrees"]:
-                report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, reason=(
-                    f"{best.effect} = {best.phi:.3g} fits best, but {timing['reason']}: "
-                    "a cause outside the catalogue, or more than one cause, whose successes look like this "
-                    "effect's"))
+                _withdraw(report, f"{best.effect} = {best.phi:.3g} fits best, but {timing['reason']}: a cause "
+                          "outside the catalogue, or more than one cause, whose successes look like this effect's")
         if report["verdict"] == "explained" and detection.get("replay") is not None:
             # the replay saw what the emulators did not: the name must answer it on the same terms
             confirm = confirm_by_replay(measured, best.effect, sorted({best.phi_low, best.phi, best.phi_high}),
                                         runner=time_runner, n_boot=n_boot, seed=seed + 6, n_jobs=n_jobs)
             report["replay_check"] = confirm
             if not confirm["agrees"]:
-                report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, reason=(
-                    f"{best.effect} = {best.phi:.3g} fits best, but {confirm['reason']}: a cause outside "
-                    "the catalogue, or more than one cause"))
+                _withdraw(report, f"{best.effect} = {best.phi:.3g} fits best, but {confirm['reason']}: a cause "
+                          "outside the catalogue, or more than one cause")
     if pairs:
         # the pairs read success alone: compared with the single effects' evidence on success, on the same terms
         single = best_single_log_bf(marginal) if bases is not None else float(candidates["log_bf_trialwise"].max())
@@ -342,6 +339,11 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
     report["named"] = named_cause(report)
     return report
+
+
+def _withdraw(report: dict, reason: str) -> None:
+    """A name that a re-simulation contradicts is withdrawn: the verdict becomes ``unexplained``."""
+    report.update(verdict="unexplained", effect=None, phi=None, phi_interval=None, reason=reason)
 
 
 def _check_best(measured, emulators, profiles, bases, best, reasons, *, n_boot, seed) -> dict:

@@ -33,12 +33,12 @@ import pandas as pd
 
 from ..runs.designs import points_design
 from ..runs.sweep import run_sweep
-from ..sim.effects import Twin
 from ..space import AXES
 from ..validation import check_positive_int, check_seed
 from .detect import ANGLE_EDGES, KP_EDGES, DetectionResult, check_n_boot
 from .evidence import ALPHA
 from .reasons import REASONS, has_reasons, reason_codes
+from .times import extended_runner
 
 __all__ = ["MAX_POINTS", "replay_test", "with_replay", "confirm_by_replay"]
 
@@ -139,11 +139,11 @@ def confirm_by_replay(measured: pd.DataFrame, effect: str, phis, *, runner=None,
     at each φ in turn until one agrees (p ≥ α; the rest could not withdraw the name then).
     The test is exact at the true φ, and φ̂ is an estimate, so a name is withdrawn only when
     every φ of its interval disagrees. ``runner``: callable(effect, φ) -> trial runner
-    (default :class:`~attainment_lite.sim.effects.Twin`).
+    (default :func:`~attainment_lite.discrepancy.times.extended_runner`).
 
     Returns ``agrees``, ``p_values`` per φ replayed, and ``reason`` in words.
     """
-    make = runner if runner is not None else (lambda e, v: Twin({e: float(v)}))
+    make = runner if runner is not None else extended_runner
     p_values = {}
     for k, phi in enumerate(phis):
         result = replay_test(measured, runner=make(effect, phi), n_boot=n_boot, seed=seed + k, n_jobs=n_jobs,

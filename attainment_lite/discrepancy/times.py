@@ -36,12 +36,17 @@ from ..space import AXES
 from ..validation import check_positive_int, check_seed
 from .evidence import ALPHA
 
-__all__ = ["MAX_POINTS", "MIN_PAIRS", "has_times", "time_check"]
+__all__ = ["MAX_POINTS", "MIN_PAIRS", "extended_runner", "has_times", "time_check"]
 
 #: Measured successes re-simulated at each φ, at most (the check's cost: up to 3 × this many trials).
 MAX_POINTS = 40
 #: Pairs of successes below which the check says nothing (the signed-rank test's reach).
 MIN_PAIRS = 10
+
+
+def extended_runner(effect: str, phi) -> Twin:
+    """The simulator extended by ``effect`` at ``phi``: the default re-simulation of a named cause."""
+    return Twin({effect: float(phi)})
 
 
 def has_times(measured: pd.DataFrame) -> bool:
@@ -80,7 +85,7 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
         wins = wins.iloc[np.sort(rng.choice(len(wins), max_points, replace=False))]
     points = wins[list(AXES)].reset_index(drop=True)
     measured_t = pd.to_numeric(wins["time_s"]).to_numpy(float)
-    make = runner if runner is not None else (lambda e, v: Twin({e: float(v)}))
+    make = runner if runner is not None else extended_runner
     p_values, shifts, n_pairs = {}, {}, {}
     for k, phi in enumerate(phis):
         design = points_design(points, seed=int(rng.integers(2**31 - 1)))
