@@ -104,3 +104,52 @@ def test_a_name_is_confirmed_by_replaying_it_and_withdrawn_when_no_phi_replays_t
     wrong = confirm_by_replay(measured, "angle_bias", [2.0, 3.0, 4.0], runner=make, n_boot=500, n_jobs=1)
     assert not wrong["agrees"] and len(wrong["p_values"]) == 3 and max(wrong["p_values"].values()) < 0.05
     assert "differently at every φ" in wrong["reason"]
+
+
+@dataclass(frozen=True)
+class _Lookup:
+    """A "simulator" that gives, at each measured point, the outcome a table holds there."""
+
+    table: pd.DataFrame
+
+    def __call__(self, ice, angle_deg, kp, ki, kd, seed, *, record=False):
+        from attainment_lite.sim.trial import TrialResult
+
+        key = np.isclose(self.table["angle_deg"], angle_deg) & np.isclose(self.table["kp"], kp) \
+            & np.isclose(self.table["ki"], ki) & np.isclose(self.table["kd"], kd) & (self.table["ice"] == ice)
+        row = self.table[key].iloc[0]
+        return TrialResult(bool(row["success"]), str(row["failure_reason"]), 5.0, 1.0, 1.0, 0.0)
+
+
+def test_a_name_the_reason_model_refutes_is_decided_by_replaying_it():
+    """The reasons' check reads the reason model (an emulator); the replay of the name decides.
+
+    The committed payload = 40 run with its failures' reasons swapped (slid back ↔ stalled)
+    fits ``torque_limit`` best on success, and the reason model refutes it. A stand-in
+    simulator that replays the swapped outcomes lets the name stand; one that replays the
+    run's own reasons withdraws it, and says so.
+    """
+    from attainment_lite.discrepancy import explain, load_emulators
+    from attainment_lite.discrepancy.reasons import load_reason_model
+    from attainment_lite.runs.datasets import load_dataset
+
+    runs = load_dataset("emulators")
+    run = runs[(runs["effect"] == "payload") & (runs["effect_value"] == 40.0)].head(200)
+    truth = run[[*AXES, "success", "failure_reason"]].astype({"failure_reason": str}).reset_index(drop=True)
+    swap = {"slid_back": "stalled", "stalled": "slid_back"}
+    measured = truth.assign(failure_reason=truth["failure_reason"].map(lambda r: swap.get(r, r)))
+    emulators, reasons = load_emulators(), load_reason_model()
+    kwargs = dict(n_boot=300, reasons=reasons, pairs=False, n_jobs=1)
+    refuted = explain(measured, emulators, replay=False, **kwargs)
+    assert refuted["verdict"] == "unexplained" and "reasons disagree" in refuted["reason"]
+    assert refuted["replay_check"] is None  # without the replay, the reason model decides
+
+    same = _Lookup(measured)
+    stands = explain(measured, emulators, replay=True, replay_runner=same, time_runner=lambda e, phi: same, **kwargs)
+    assert stands["named"] == refuted["candidates"][0]["effect"] and stands["replay_check"]["agrees"]
+    assert "the simulator, not its reason model, decides" in stands["reason"]
+
+    own = _Lookup(truth)
+    withdrawn = explain(measured, emulators, replay=True, replay_runner=same, time_runner=lambda e, phi: own, **kwargs)
+    assert withdrawn["verdict"] == "unexplained" and not withdrawn["replay_check"]["agrees"]
+    assert "reasons disagree" in withdrawn["reason"] and "differently at every φ" in withdrawn["reason"]

@@ -206,6 +206,9 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         When the replay is what detected the discrepancy, a name must also replay the measured
         outcomes at some φ of its interval
         (:func:`~attainment_lite.discrepancy.replay.confirm_by_replay`), or it is withdrawn.
+        Where the failure reasons' check refutes the best candidate, the same replay of it
+        decides instead of the reason model (an emulator whose error is not counted): the
+        candidate is named when some φ of its interval replays the outcomes.
     time_runner, replay_runner, n_jobs : the re-simulations' runners (callable(effect, φ) -> runner
         for the named effect's, as ``time_check``'s ``runner``; the nominal one for ``replay_test``)
         and workers
@@ -224,7 +227,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         tried, None otherwise; a named pair makes the verdict ``explained_by_pair`` -- no *single* effect
         explains the trials, a single name is withdrawn -- and leads its reason), ``time_check``
         (its result when a name was checked, None otherwise), ``replay_check`` (the name replayed,
-        when the replay had detected the discrepancy; None otherwise), and ``named``
+        when the replay had detected the discrepancy or the reasons' check refuted it; None
+        otherwise), and ``named``
         (:func:`named_cause`: what the diagnosis names).
     """
     X = measured[list(AXES)]
@@ -294,12 +298,15 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
             f"{best.effect} and a cause outside the catalogue (a free-form discrepancy) explain the measured trials "
             f"about equally (Bayes factor of the free-form one over {best.effect} "
             f"{bayes_factor_text(other - best.log_bf)})"))
-    elif fit_after_p < ALPHA and worst.startswith("reason"):
+    elif (fit_after_p < ALPHA and worst.startswith("reason")
+          and not _reasons_answered_by_replay(report, measured, best, replay, runner=time_runner, n_boot=n_boot,
+                                              seed=seed + 6, n_jobs=n_jobs)):
         report.update(verdict="unexplained", reason=(
             f"{best.effect} = {best.phi:.3g} fits best, but the failures' reasons disagree with it (check with φ "
-            f"refitted in every replicate, p = {fit_after_p:.3g}): a cause outside the catalogue whose successes "
-            "look like this effect's, or more than one"))
-    elif fit_after_p < ALPHA:
+            f"refitted in every replicate, p = {fit_after_p:.3g}"
+            + ("" if report["replay_check"] is None else f"; and {report['replay_check']['reason']}")
+            + "): a cause outside the catalogue whose successes look like this effect's, or more than one"))
+    elif fit_after_p < ALPHA and not worst.startswith("reason"):
         report.update(verdict="unexplained", reason=(
             f"{best.effect} = {best.phi:.3g} fits best, but the measured outcomes still disagree with the "
             f"simulator extended by it (check with φ refitted in every replicate, p = {fit_after_p:.3g}): a cause "
@@ -311,7 +318,11 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           f"nominal {best.nominal_phi:.3g}); Bayes factor {bayes_factor_text(best.log_bf)} over nominal "
                           f"and {bayes_factor_text(best.log_bf - second.log_bf)} over {second.effect}. The name is the "
                           "catalogued effect that reproduces the measurements: a cause outside the catalogue with "
-                          "the same signature cannot be excluded"))
+                          "the same signature cannot be excluded"
+                          + ("" if report["replay_check"] is None else (
+                              ". The reason model's check disagreed (p = "
+                              f"{fit_after_p:.3g}), but {report['replay_check']['reason']}: the simulator, not its "
+                              "reason model, decides"))))
         if check_times and has_times(measured):
             timing = time_check(measured, best.effect, sorted({best.phi_low, best.phi, best.phi_high}),
                                 runner=time_runner, n_jobs=n_jobs, seed=seed + 4)
@@ -319,7 +330,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
             if not timing["agrees"]:
                 _withdraw(report, f"{best.effect} = {best.phi:.3g} fits best, but {timing['reason']}: a cause "
                           "outside the catalogue, or more than one cause, whose successes look like this effect's")
-        if report["verdict"] == "explained" and detection.get("replay") is not None:
+        if report["verdict"] == "explained" and detection.get("replay") is not None and report["replay_check"] is None:
             # the replay saw what the emulators did not: the name must answer it on the same terms
             confirm = confirm_by_replay(measured, best.effect, sorted({best.phi_low, best.phi, best.phi_high}),
                                         runner=time_runner, n_boot=n_boot, seed=seed + 6, n_jobs=n_jobs)
@@ -339,6 +350,24 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
     report["named"] = named_cause(report)
     return report
+
+
+def _reasons_answered_by_replay(report: dict, measured, best, replay: bool, **kwargs) -> bool:
+    """Whether the simulator extended by the best candidate replays the outcomes its reason model refutes.
+
+    The reasons' check reads the reason model, an emulator whose own error is not counted (at
+    the lab's Ki ≈ 0, Kd = 0 corner it is biased, and it refuted right names there). Before a
+    name is withdrawn on it, the named effect is replayed at the measured points at the ends of
+    its interval and φ̂ (:func:`~attainment_lite.discrepancy.replay.confirm_by_replay`), an
+    exact test on success and reasons: the name stands when some φ replays the outcomes. The
+    result is kept as the report's ``replay_check``. Without the replay (``replay=False``, a
+    test's stand-in emulators), the reason model's verdict stands.
+    """
+    if not replay:
+        return False
+    phis = sorted({best.phi_low, best.phi, best.phi_high})
+    report["replay_check"] = confirm = confirm_by_replay(measured, best.effect, phis, **kwargs)
+    return bool(confirm["agrees"])
 
 
 def _withdraw(report: dict, reason: str) -> None:

@@ -22,7 +22,8 @@ nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_
 ``reasons``); ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
 is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``p_values``,
 ``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``replay_check`` is null unless
-a name was given where the replay had detected the discrepancy; then it is
+a name was given where the replay had detected the discrepancy, or the failure reasons'
+check refuted the best candidate (its reason model is an emulator; the replay decides); then it is
 :func:`~attainment_lite.discrepancy.replay.confirm_by_replay`'s result (``agrees``,
 ``p_values`` per φ, ``reason``). ``pair`` is null unless
 no single effect explained the trials; then it is the best pair of effects fitted at once
