@@ -276,6 +276,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     else:
         other = -np.inf
     worst = min(check["p_values"], key=check["p_values"].get)
+    replayed = dict(runner=time_runner, n_boot=n_boot, seed=seed + 6, n_jobs=n_jobs)  # a name's replay, wherever read
     if best.log_bf < STRONG_LOG_BF:
         report.update(verdict="unexplained", reason=(
             f"the simulator is wrong (p = {detection['p_value']:.3g}), but no catalogued effect explains it: "
@@ -299,8 +300,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
             f"about equally (Bayes factor of the free-form one over {best.effect} "
             f"{bayes_factor_text(other - best.log_bf)})"))
     elif (fit_after_p < ALPHA and worst.startswith("reason")
-          and not _reasons_answered_by_replay(report, measured, best, replay, runner=time_runner, n_boot=n_boot,
-                                              seed=seed + 6, n_jobs=n_jobs)):
+          and not (replay and _replay_name(report, measured, best, **replayed))):
         report.update(verdict="unexplained", reason=(
             f"{best.effect} = {best.phi:.3g} fits best, but the failures' reasons disagree with it (check with φ "
             f"refitted in every replicate, p = {fit_after_p:.3g}"
@@ -324,7 +324,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                               f"{fit_after_p:.3g}), but {report['replay_check']['reason']}: the simulator, not its "
                               "reason model, decides"))))
         if check_times and has_times(measured):
-            timing = time_check(measured, best.effect, sorted({best.phi_low, best.phi, best.phi_high}),
+            timing = time_check(measured, best.effect, _interval_phis(best),
                                 runner=time_runner, n_jobs=n_jobs, seed=seed + 4)
             report["time_check"] = timing
             if not timing["agrees"]:
@@ -332,12 +332,9 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
                           "outside the catalogue, or more than one cause, whose successes look like this effect's")
         if report["verdict"] == "explained" and detection.get("replay") is not None and report["replay_check"] is None:
             # the replay saw what the emulators did not: the name must answer it on the same terms
-            confirm = confirm_by_replay(measured, best.effect, sorted({best.phi_low, best.phi, best.phi_high}),
-                                        runner=time_runner, n_boot=n_boot, seed=seed + 6, n_jobs=n_jobs)
-            report["replay_check"] = confirm
-            if not confirm["agrees"]:
-                _withdraw(report, f"{best.effect} = {best.phi:.3g} fits best, but {confirm['reason']}: a cause "
-                          "outside the catalogue, or more than one cause")
+            if not _replay_name(report, measured, best, **replayed):
+                _withdraw(report, f"{best.effect} = {best.phi:.3g} fits best, but {report['replay_check']['reason']}: "
+                          "a cause outside the catalogue, or more than one cause")
     if pairs:
         # the pairs read success alone: compared with the single effects' evidence on success, on the same terms
         single = best_single_log_bf(marginal) if bases is not None else float(candidates["log_bf_trialwise"].max())
@@ -352,21 +349,21 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     return report
 
 
-def _reasons_answered_by_replay(report: dict, measured, best, replay: bool, **kwargs) -> bool:
-    """Whether the simulator extended by the best candidate replays the outcomes its reason model refutes.
+def _interval_phis(best) -> list:
+    """The φ a re-simulation of a name tries, in order: its interval's ends and φ̂."""
+    return sorted({best.phi_low, best.phi, best.phi_high})
 
-    The reasons' check reads the reason model, an emulator whose own error is not counted (at
-    the lab's Ki ≈ 0, Kd = 0 corner it is biased, and it refuted right names there). Before a
-    name is withdrawn on it, the named effect is replayed at the measured points at the ends of
-    its interval and φ̂ (:func:`~attainment_lite.discrepancy.replay.confirm_by_replay`), an
-    exact test on success and reasons: the name stands when some φ replays the outcomes. The
-    result is kept as the report's ``replay_check``. Without the replay (``replay=False``, a
-    test's stand-in emulators), the reason model's verdict stands.
+
+def _replay_name(report: dict, measured, best, **kwargs) -> bool:
+    """Whether the simulator extended by the best candidate replays the measured outcomes at some φ of its interval.
+
+    :func:`~attainment_lite.discrepancy.replay.confirm_by_replay` (an exact test on success and
+    reasons); its result is kept as the report's ``replay_check``. Read where the replay had
+    detected the discrepancy, and where the reasons' check alone refutes the candidate: that
+    check reads the reason model, an emulator whose own error is not counted (at the lab's
+    Ki ≈ 0, Kd = 0 corner it is biased, and it refuted right names there).
     """
-    if not replay:
-        return False
-    phis = sorted({best.phi_low, best.phi, best.phi_high})
-    report["replay_check"] = confirm = confirm_by_replay(measured, best.effect, phis, **kwargs)
+    report["replay_check"] = confirm = confirm_by_replay(measured, best.effect, _interval_phis(best), **kwargs)
     return bool(confirm["agrees"])
 
 
