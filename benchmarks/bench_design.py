@@ -22,7 +22,18 @@ from the sizes *short of* the bands (:func:`short_bands`: from halfway between n
 band's weak end to that end), where two causes can stay within the naming margin, and keeps
 those 150 Sobol trials leave ``ambiguous``; its rule and sizes were written down before it
 first ran. ``ATTAINMENT_BENCH_DESIGN_PART=ambiguous`` runs that part alone and updates its
-keys in an existing ``design.json``. ``seconds_per_batch``: one
+keys in an existing ``design.json``.
+
+``unresolved_resolved_30`` (the figure proposed in the place of ``ambiguous_resolved_30``,
+whose premise the part above measured to be close to an empty set: 0 of 44 cases left
+``ambiguous`` by 150 Sobol trials): the catalogue cases the Sobol design has *not* named
+right after :data:`CONTINUE_FROM` = 30 or 60 trials (``ambiguous``, ``unexplained``,
+undetected or a wrong name), the point where a lab would ask what to run next, continued
+from those Sobol trials by 30 designed trials (the sequential design, stopping at a name);
+beside it, the share the same cases' next 30 Sobol trials name right
+(``unresolved_resolved_30_sobol``). Written, with its target, before its first run.
+``ATTAINMENT_BENCH_DESIGN_PART=main`` runs everything but the part ``ambiguous`` (which
+takes up to 60 draws of 150 trials each). ``seconds_per_batch``: one
 proposal of k = 4 after 30 measured trials. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases.
 
 :data:`TARGETS` were written down, and committed, before the first run.
@@ -62,7 +73,9 @@ PREFIXES = (30, 60, 90)
 N_NOMINAL = 10
 N_OFF = 10
 SAFE = ("ambiguous", "unexplained", "no_discrepancy")
-PART = os.environ.get("ATTAINMENT_BENCH_DESIGN_PART", "all")   # "all" or "ambiguous"
+PART = os.environ.get("ATTAINMENT_BENCH_DESIGN_PART", "all")   # "all", "main" or "ambiguous"
+CONTINUE_FROM = (30, 60)   # Sobol trials after which an unresolved case is continued
+CONTINUE_N = 30            # trials added to it, designed or Sobol
 SHORT_DRAWS = 4 if QUICK else 60   # cases drawn short of the bands, at most
 SHORT_KEEP = 2 if QUICK else 12    # ambiguous ones continued by the sequential design, at most
 
@@ -70,6 +83,9 @@ SHORT_KEEP = 2 if QUICK else 12    # ambiguous ones continued by the sequential 
 TARGETS = {
     "ratio_vs_sobol": "<= 0.4",          # trials the sequential design needs to match Sobol's accuracy at 150, / 150
     "ambiguous_resolved_30": ">= 0.7",
+    # written 2026-12-24 before its first run: the issue's 0.7 carried to the figure in its place,
+    # for the cases unresolved after 60 Sobol trials (the share after 30 is reported beside it)
+    "unresolved_resolved_30_at_60": ">= 0.7",
     "wrong_name_rate": "<= 0.05",        # sequential, over catalogue and off-catalogue cases
     "false_alarm_rate": "<= 0.05",       # sequential, nominal twins: any verdict but no_discrepancy at any batch
     "seconds_per_batch": "<= 10",
@@ -201,12 +217,37 @@ def run() -> dict:
             more = closed_loop(case["twin"], emulators, k=K, budget=180, reasons=reasons,
                                seed=case["seed"] % 2**31, n_boot=1000, measured=case["sobol"])
             row["resolved_30"] = more["report"] is not None and more["report"]["named"] == case["truth"]
+        if case["kind"] == "catalogue":
+            for start in CONTINUE_FROM:
+                if row[f"sobol_{start}"] != case["truth"]:
+                    more = closed_loop(case["twin"], emulators, k=K, budget=start + CONTINUE_N, reasons=reasons,
+                                       seed=case["seed"] % 2**31, n_boot=1000, measured=case["sobol"].iloc[:start])
+                    row[f"continued_{start}"] = "no_discrepancy" if more["report"] is None else _label(more["report"])
         rows.append(row)
         print(f"  {i + 1}/{len(cases)} {row['kind']} {row['truth'] or row.get('cause') or ''}: sobol150 "
               f"{row['sobol_150']}, sequential {row['sequential_label']} at {row['sequential_n']}", flush=True)
     figures = _figures(rows, emulators, reasons, fixed_s)
-    figures.update(_ambiguous_figures(figures, _ambiguous_part(emulators, reasons)))
+    if PART != "main":
+        figures.update(_ambiguous_figures(figures, _ambiguous_part(emulators, reasons)))
     return figures
+
+
+def _continued_figures(cat: pd.DataFrame) -> dict:
+    """Of the cases Sobol has not named right after ``start`` trials, the share 30 designed / 30 Sobol trials more name right."""
+    out = {"unresolved_after_sobol": {}, "unresolved_resolved_30": {}, "unresolved_resolved_30_sobol": {},
+           "unresolved_wrong_name_30": {}}
+    for start in CONTINUE_FROM:
+        col = f"continued_{start}"
+        left = cat[cat[f"sobol_{start}"] != cat["truth"]] if col in cat else cat.iloc[:0]
+        n = int(len(left))
+        out["unresolved_after_sobol"][start] = n
+        out["unresolved_resolved_30"][start] = float((left[col] == left["truth"]).mean()) if n else None
+        out["unresolved_resolved_30_sobol"][start] = (
+            float((left[f"sobol_{start + CONTINUE_N}"] == left["truth"]).mean()) if n else None)
+        out["unresolved_wrong_name_30"][start] = (
+            float(((left[col] != left["truth"]) & ~left[col].isin(SAFE)).mean()) if n else None)
+    out["unresolved_resolved_30_at_60"] = out["unresolved_resolved_30"][60]
+    return out
 
 
 def _ambiguous_figures(figures: dict, part: dict) -> dict:
@@ -273,6 +314,7 @@ def _figures(rows, emulators, reasons, fixed_s) -> dict:
         "seconds_per_batch": batch_s,
         "fixed_design_s": fixed_s,
         "stopped": table["sequential_stopped"].value_counts().to_dict(),
+        **_continued_figures(cat),
         "cases": table.to_dict("records"),
     }
 
