@@ -11,7 +11,9 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   fresh nominal trials at n = 150, 300 and 600, with Wilson 95 % upper bounds; naming at
   n = 300; the 90 % interval's coverage of the true φ and its width; seven causes off
   the catalogue; a lab's clustered design; the time of a diagnosis at 150 and 1000
-  trials, and of a cold ``attainment-lite diagnose`` in a new process.
+  trials, and of a cold ``attainment-lite diagnose`` in a new process; the narrowest
+  calibrated interval the naming cases' points allow (the Cramér–Rao width), beside the
+  width target.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
@@ -32,6 +34,7 @@ import numpy as np
 from attainment_lite.discrepancy.emulator import load_emulators
 from attainment_lite.discrepancy.explain import explain, verdict_label
 from attainment_lite.discrepancy.held_out import gain
+from attainment_lite.discrepancy.information import cramer_rao_width, fisher_information
 from attainment_lite.discrepancy.reasons import has_reasons, load_reason_model
 from attainment_lite.expectations import parse_expectation
 from attainment_lite.metrics import wilson_interval
@@ -231,9 +234,32 @@ def _timing(emulators) -> dict:
     return out
 
 
+def _information(emulators) -> dict:
+    """The narrowest calibrated 90 % interval the naming cases' points allow (Cramér–Rao), against the width target.
+
+    On the naming part's 60 cases (their true effect and φ, their Sobol points; nothing is
+    simulated), per effect the median of 2 z / √I as a fraction of the prior's range, I the
+    Fisher information of success alone and of success and reasons
+    (:func:`attainment_lite.discrepancy.information.fisher_information`). A width target
+    below the joint bound cannot be met by an interval that keeps its coverage.
+    """
+    reasons = load_reason_model()
+    widths = defaultdict(lambda: defaultdict(list))
+    for n in (150, 300):
+        for case, design in trust_cases.catalogue_designs(n)[: 4 if QUICK else None]:
+            info = fisher_information(design, emulators, case.effect, case.phi, reasons=reasons)
+            lo, hi = emulators.prior(case.effect)
+            widths[case.effect]["success"].append(cramer_rao_width(info["success"]) / (hi - lo))
+            widths[case.effect]["joint"].append(cramer_rao_width(info["success"] + info["reasons"]) / (hi - lo))
+    bound = {e: {k: float(np.median(v)) for k, v in sorted(d.items())} for e, d in sorted(widths.items())}
+    target = {e: WIDTH_BEFORE[e] / 2 for e in bound}
+    return {"cramer_rao_width_90": bound, "median_interval_width_target": target,
+            "width_target_attainable": {e: bound[e]["joint"] <= target[e] for e in bound}}
+
+
 #: The parts, in order; ``ATTAINMENT_BENCH_PARTS=false_alarms,naming`` runs some of them.
 PARTS = {"first": _first_part, "false_alarms": _false_alarms, "naming": _naming_and_coverage,
-         "off_catalogue": _off_catalogue, "lab": _lab, "timing": _timing}
+         "off_catalogue": _off_catalogue, "lab": _lab, "timing": _timing, "information": _information}
 
 
 def run() -> dict:
@@ -248,6 +274,9 @@ def run() -> dict:
         t = time.perf_counter()
         figures.update(PARTS[name](emulators))
         figures[f"part_{name}_s"] = time.perf_counter() - t
+    if "median_interval_width" in figures and "cramer_rao_width_90" in figures:
+        figures["median_interval_width_over_cramer_rao"] = {  # 1: as narrow as success alone allows
+            e: w / figures["cramer_rao_width_90"][e]["success"] for e, w in figures["median_interval_width"].items()}
     figures["parts"] = wanted
     figures["targets"] = TARGETS
     figures["meets"] = {k: bool(parse_expectation(v)(figures[k])) for k, v in TARGETS.items() if k in figures}

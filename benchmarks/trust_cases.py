@@ -89,15 +89,20 @@ def false_alarm_sets(pool: pd.DataFrame) -> dict[int, list[pd.DataFrame]]:
     return out
 
 
-def catalogue_cases(n: int) -> list[tuple[HiddenCase, pd.DataFrame]]:
-    """Hidden catalogue effects at ``n`` trials on a Sobol design each (as the bench always drew them)."""
+def catalogue_designs(n: int) -> list[tuple[HiddenCase, pd.DataFrame]]:
+    """The hidden catalogue effects at ``n`` trials and each one's Sobol design, not yet simulated."""
     rng = np.random.default_rng([TRUST_SEED, n])
     out = []
-    for i in range(N_CATALOGUE[n]):
+    for _ in range(N_CATALOGUE[n]):
         case = draw_case(rng, n=n)
-        design = _sobol(case)
-        out.append((case, as_measured(_run(f"catalogue_n{n}_{i:02d}", design, Twin(case.effects())))))
+        out.append((case, _sobol(case)))
     return out
+
+
+def catalogue_cases(n: int) -> list[tuple[HiddenCase, pd.DataFrame]]:
+    """Hidden catalogue effects at ``n`` trials on a Sobol design each (as the bench always drew them)."""
+    return [(case, as_measured(_run(f"catalogue_n{n}_{i:02d}", design, Twin(case.effects()))))
+            for i, (case, design) in enumerate(catalogue_designs(n))]
 
 
 def _sobol(case: HiddenCase) -> pd.DataFrame:

@@ -31,6 +31,8 @@ Small single-purpose modules, in the order a diagnosis runs (after sbi's diagnos
 - :mod:`~attainment_lite.discrepancy.power`: how many measured trials name an effect of a given size;
 - :mod:`~attainment_lite.discrepancy.trust`: false alarms on nominal trials at growing n, with and
   without the emulators' error counted, and interval coverage;
+- :mod:`~attainment_lite.discrepancy.information`: how much measured points can say about φ (Fisher
+  information, the Cramér–Rao width of a calibrated interval);
 - :mod:`~attainment_lite.discrepancy.cases`: hidden effects drawn for the tests and the bench.
 """
 
@@ -39,6 +41,7 @@ from .emulator import EffectEmulators, load_emulators
 from .explain import VERDICTS, explain, fit_effects
 from .extension import Extension, extend
 from .held_out import gain
+from .information import cramer_rao_width, fisher_information
 from .pairs import explain_pair, fit_pairs
 from .power import power_curve, trials_needed
 from .reasons import ReasonModel, load_reason_model, reason_check, reason_log_likelihood
@@ -49,4 +52,4 @@ __all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explai
            "power_curve", "trials_needed",
            "fit_pairs", "explain_pair", "Extension", "extend", "gain",
            "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check", "replay_test",
-           "ExactView", "false_alarms", "interval_coverage"]
+           "ExactView", "false_alarms", "interval_coverage", "fisher_information", "cramer_rao_width"]
