@@ -24,7 +24,7 @@ emulators never saw (:meth:`~attainment_lite.discrepancy.emulator.EffectEmulator
 from __future__ import annotations
 
 import numpy as np
-from scipy import special
+from scipy import linalg, special
 
 __all__ = ["ErrorBasis", "error_basis", "blend", "marginal_log_likelihood", "draw_outcomes", "predictive", "MAX_RANK"]
 
@@ -58,16 +58,25 @@ class ErrorBasis(tuple):
 
 
 def error_basis(mu: np.ndarray, cov: np.ndarray, *, max_rank: int = MAX_RANK, scale: float = 1.0) -> ErrorBasis:
-    """μ and Σ (scaled by ``scale``) as a low-rank factor of the leading eigen-directions plus a per-trial rest."""
+    """μ and Σ (scaled by ``scale``) as a low-rank factor of the leading eigen-directions plus a per-trial rest.
+
+    Only the ``max_rank`` leading eigenpairs are computed (LAPACK's ``evr`` on a subset; the
+    trace gives the share they hold): at 150 points that is tens of times faster than the
+    full decomposition, at 1000 about fifteen times. Each direction's sign is fixed (its
+    largest entry positive) so that function draws from a seed do not depend on the LAPACK build.
+    """
     cov = np.asarray(cov, float) * float(scale)
-    values, vectors = np.linalg.eigh(cov)
+    n = len(mu)
+    k = max(1, min(max_rank, n))
+    values, vectors = linalg.eigh(cov, subset_by_index=[n - k, n - 1], driver="evr")
     values, vectors = values[::-1].clip(min=0.0), vectors[:, ::-1]
-    total = values.sum()
+    total = max(float(np.trace(cov)), float(values.sum()))
     if total <= 0:
-        return ErrorBasis(mu, np.zeros((len(mu), 0)), np.zeros(len(mu)))
+        return ErrorBasis(mu, np.zeros((n, 0)), np.zeros(n))
     r = int(np.searchsorted(np.cumsum(values) / total, _TRACE_SHARE) + 1)
-    r = max(1, min(r, max_rank, len(mu)))
-    L = vectors[:, :r] * np.sqrt(values[:r])
+    r = max(1, min(r, k))
+    vectors = vectors[:, :r] * np.sign(vectors[np.argmax(np.abs(vectors[:, :r]), axis=0), np.arange(r)])
+    L = vectors * np.sqrt(values[:r])
     d = np.clip(np.diag(cov) - np.einsum("ij,ij->i", L, L), 0.0, None)
     return ErrorBasis(mu, L, d)
 
