@@ -170,8 +170,8 @@ def _measure(args) -> int:
     successes = int(table["success"].sum())
     print(f"{count(len(table), 'measured trial')} ({count(successes, 'success', 'successes')}) -> {out}")
     if successes in (0, len(table)):
-        warnings.warn(f"every trial {'succeeded' if successes else 'failed'}: diagnose needs both outcomes "
-                      "(next-trials can start from this file)")
+        warnings.warn(f"every trial {'succeeded' if successes else 'failed'}: diagnose reads it, but cannot "
+                      "measure the gain without both outcomes (next-trials can choose trials that add them)")
     return 0
 
 
@@ -190,13 +190,19 @@ def _diagnose(args) -> int:
         raise ValueError(f"--design-n must lie in [10, 512] (points of the emulators' design); got {args.design_n}")
     check_n_boot(args.n_boot, "--n-boot")
     check_n_jobs(args.n_jobs, "--n-jobs")
-    measured = load_measured(args.measured)
+    # one outcome only is evidence too (30 successes where the simulator fails say it is wrong); only the
+    # gain, which fits a model of the measured trials alone on a held-out split, needs both
+    measured = load_measured(args.measured, both_outcomes=False)
+    one_outcome = measured["success"].nunique() == 1
     emulators = load_emulators()
     reasons = load_reason_model() if has_reasons(measured) else None
     report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed, reasons=reasons,
                      check_times=args.time_check, replay=args.replay, n_jobs=args.n_jobs)
     named = report["named"]
-    if args.gain and named is not None:
+    if args.gain and named is not None and one_outcome:
+        print(f"the gain is not measured: every measured trial {'succeeded' if measured['success'].iloc[0] else 'failed'}, "
+              "and the held-out comparison needs both outcomes", file=sys.stderr)
+    elif args.gain and named is not None:
         from .discrepancy.held_out import gain
 
         print(f"measuring the gain: re-simulating {args.design_n} trials with "

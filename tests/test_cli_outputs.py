@@ -21,7 +21,7 @@ def test_a_one_trial_measurement_is_written_with_a_warning_not_refused(tmp_path,
     assert cli.main(["measure", "--n", "1", "--seed", "7", "--out", str(out), "--n-jobs", "1", "--force"]) == 0
     captured = capsys.readouterr()
     assert "1 measured trial (" in captured.out and "1 trials" not in captured.out + captured.err
-    assert "warning: every trial" in captured.err and "diagnose needs both outcomes" in captured.err
+    assert "warning: every trial" in captured.err and "without both outcomes" in captured.err
     assert len(pd.read_csv(out)) == 1
 
 

@@ -203,3 +203,28 @@ def test_diagnose_replays_what_the_emulators_do_not_see_unless_told_not_to(emula
     draw_measured(200, seed=6, shifts={"steep": 3.0}).to_csv(path, index=False)
     assert cli.main(["diagnose", str(path), "--n-boot", "300", "--no-gain", "--no-time-check"]) == 0
     assert calls == [150]
+
+
+def test_diagnose_reads_a_set_of_one_outcome_and_skips_only_the_gain(emulators, monkeypatch, tmp_path, capsys):
+    """Successes only: where the simulator fails they name what would succeed there, where it succeeds they say nothing."""
+    import json
+
+    from attainment_lite import cli
+
+    monkeypatch.setattr(emulator_module, "load_emulators", lambda: emulators)
+    monkeypatch.setattr(held_out_module, "gain", lambda *a, **k: pytest.fail("the gain needs both outcomes"))
+    pool = sobol_design(4096, seed=12)[list(AXES)]
+    logit, p = true_logit(pool, {}), emulators.nominal_p(pool)
+    # on ice, low gains, nominal p of 0.5 to 0.8: successes every time are slip = -3's (p of 0.95 to 0.99)
+    slipless = pool[(pool["ice"] == 1) & (pool["kp"] < 0.9) & (logit > 0) & (logit < 1.5)].iloc[:40]
+    for name, points, expected in (("slipless", slipless, "explained"), ("easy", pool[p > 0.99].iloc[:40],
+                                                                           "no_discrepancy")):
+        path = tmp_path / f"{name}.csv"
+        points.assign(success=True).to_csv(path, index=False)
+        assert cli.main(["diagnose", str(path), "--json", str(tmp_path / f"{name}.json"), "--n-boot", "300",
+                         "--no-replay"]) == 0
+        data = json.loads((tmp_path / f"{name}.json").read_text())
+        assert data["verdict"] == expected, data["reason"]
+        assert data["gain"] is None
+    assert json.loads((tmp_path / "slipless.json").read_text())["effect"] == "slip"
+    assert "the gain is not measured: every measured trial succeeded" in capsys.readouterr().err
