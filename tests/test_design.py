@@ -9,6 +9,8 @@ with a strong hidden effect names it within a few batches.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -121,6 +123,26 @@ def test_the_closed_loop_names_a_strong_hidden_effect_within_a_few_batches(emula
     assert result["stopped"] == "named" and result["report"]["named"] == "payload", history
     assert history["n_trials"].iloc[-1] <= 40 and history["n_trials"].is_monotonic_increasing
     assert np.allclose(history.filter(like="p_").sum(axis=1), 1.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class _FailsEveryTrial:
+    """A stand-in robot that stalls wherever it is put (a flat battery): one outcome only."""
+
+    def __call__(self, ice, angle_deg, kp, ki, kd, seed, *, record=False):
+        from attainment_lite.sim.trial import TrialResult
+
+        return TrialResult(False, "stalled", 12.0, 0.1, 0.02, 0.0)
+
+
+def test_a_loop_whose_trials_all_fail_ends_with_a_diagnosis_not_silence(emulators):
+    """Every trial failing where the simulator succeeds is a discrepancy: the loop's last diagnosis says so."""
+    from attainment_lite.discrepancy import load_reason_model
+
+    result = closed_loop(_FailsEveryTrial(), emulators, k=4, budget=16, reasons=load_reason_model(), seed=SEED,
+                         n_boot=200)
+    assert not result["measured"]["success"].any()
+    assert result["report"] is not None and result["report"]["verdict"] != "no_discrepancy", result["stopped"]
 
 
 def test_next_trials_from_the_command_line_writes_a_plan_and_refuses_bad_input(tmp_path, capsys):

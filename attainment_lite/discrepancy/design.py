@@ -416,7 +416,7 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
     already measured (the loop designs from them instead of a space-filling start). Returns
     ``history`` (a table: ``batch``, ``n_trials``, ``verdict``, ``named``, ``information`` of
     the batch that followed, and P(cause) columns), ``measured`` (every trial), ``report``
-    (the last diagnosis; None while the trials hold one outcome only) and ``stopped`` (why).
+    (the last diagnosis, of whatever was measured, one outcome only included) and ``stopped`` (why).
     ``progress`` is called with each history row. The batches' diagnoses read the emulators
     alone; the last one, when it names nothing, also replays the trials on the nominal
     simulator (:mod:`~attainment_lite.discrepancy.replay`): one test of the final set, where
@@ -442,9 +442,11 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
             warnings.simplefilter("ignore", CopiedRowsWarning)
             checked = validate_measured(measured[["trial_id", *[c for c in columns if c in measured.columns]]],
                                         min_trials=1, both_outcomes=False)
-        both = 0 < checked["success"].sum() < len(checked)  # a diagnosis needs both outcomes; the design does not
+        # the batches' diagnoses wait for both outcomes (a start all one way says little, and every look
+        # at a growing set is one more chance of a false alarm); the last one reads whatever was measured
         # the replay on the simulator is one test of the final trials, not one per batch (repeated looks
         # at a growing set would add up their false alarms): the loop's diagnoses read the emulators alone
+        both = 0 < checked["success"].sum() < len(checked)
         report = explain(checked, emulators, n_boot=n_boot, seed=seed, reasons=reasons, pairs=False,
                          replay=False) if both else None
         reason = should_stop(report, None, len(checked), budget=budget, min_information=min_information)
@@ -460,7 +462,7 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
                 nxt = start_trials(len(nxt), constraints=constraints, seed=seed + 1000 + batch)
         else:
             probs = cause_posterior(checked, emulators, reasons=reasons).cause_probabilities()
-        if reason is not None and both and report["named"] is None:  # the last diagnosis: the replay included
+        if reason is not None and (report is None or report["named"] is None):  # the last: the replay included
             report = explain(checked, emulators, n_boot=n_boot, seed=seed, reasons=reasons, pairs=False)
         rows.append({"batch": batch, "n_trials": len(checked), "verdict": None if report is None else report["verdict"],
                      "named": None if report is None else report["named"],
