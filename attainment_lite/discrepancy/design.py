@@ -438,7 +438,7 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
         measured = measured.reset_index(drop=True)
         measured["trial_id"] = [f"m{i:04d}" for i in range(len(measured))]
         with warnings.catch_warnings():
-            # a twin can repeat a trial to the last digit of its time (a point chosen twice); a lab's log cannot
+            # a twin repeats a point chosen twice, often to the last digit of its time (whole physics steps)
             warnings.simplefilter("ignore", CopiedRowsWarning)
             checked = validate_measured(measured[["trial_id", *[c for c in columns if c in measured.columns]]],
                                         min_trials=1, both_outcomes=False)

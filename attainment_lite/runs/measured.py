@@ -92,11 +92,16 @@ def validate_measured(df: pd.DataFrame, *, min_trials: int = MIN_MEASURED_TRIALS
 
 
 class CopiedRowsWarning(UserWarning):
-    """Measured rows identical down to the trial's duration: most likely a file pasted into itself."""
+    """Measured rows identical down to the trial's duration: a file pasted into itself, or repeats on a coarse clock."""
 
 
 def _warn_copied_rows(table: pd.DataFrame, source: str) -> None:
-    """Warn when rows repeat exactly, ``time_s`` included (repeated points are legal; identical timings are not)."""
+    """Warn when rows repeat exactly, ``time_s`` included (repeated points are legal; identical timings are suspect).
+
+    A warning, not a refusal: two honest trials at one point can end on the same physics
+    step (the twin's repeats do, at about one point in three), so only the user can tell a
+    repeat from a copy.
+    """
     if "time_s" not in table.columns:
         return
     columns = [c for c in table.columns if c != "trial_id"]
@@ -107,8 +112,9 @@ def _warn_copied_rows(table: pd.DataFrame, source: str) -> None:
         ids = table.loc[copies, "trial_id"].astype(str).tolist()
         warnings.warn(f"{source}: {len(ids)} row(s) repeat an earlier row exactly, time_s included "
                       f"(first: {', '.join(ids[:3])}); a file concatenated with itself? Repeated trials at one "
-                      "point are legal, but two trials do not last the same time to the last digit, and "
-                      "copies count the same evidence twice", CopiedRowsWarning, stacklevel=3)
+                      "point are legal, and can last the same time where times are logged on a coarse clock (the "
+                      "simulator's are whole physics steps of 1/240 s), but copies count the same evidence twice: "
+                      "check them before they are diagnosed", CopiedRowsWarning, stacklevel=3)
 
 
 def load_measured(path: str | os.PathLike, *, min_trials: int = MIN_MEASURED_TRIALS,
