@@ -49,6 +49,7 @@ from .explain import OTHER, explain
 from .likelihood import has_error_model
 from .other import AMPLITUDES, other_log_evidence
 from .reasons import has_reasons, reason_profiles
+from .times import MIN_PAIRS
 from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 
 __all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
@@ -384,6 +385,12 @@ def start_trials(k: int = START_N, *, constraints: LabConstraints = LabConstrain
     return pool
 
 
+def _time_checked(report: dict) -> bool:
+    """Whether a name's trial-time check could decide (or there was none to run: no times, or switched off)."""
+    timing = report.get("time_check")
+    return timing is None or max(timing["n_pairs"].values(), default=0) >= MIN_PAIRS
+
+
 def should_stop(report: dict | None, next_information: float | None, n_trials: int, *, budget: int,
                 min_information: float = 0.001, leading_cause: str | None = None) -> str | None:
     """Why to stop, or None: a name with its margin, the budget, or nothing left to learn about the cause.
@@ -393,9 +400,14 @@ def should_stop(report: dict | None, next_information: float | None, n_trials: i
     Too little information in the next batch (below ``min_information`` nats) stops it only
     while the leading cause is the nominal simulator: then more trials would not change
     the verdict. When the design's posterior already holds one effect but the diagnosis
-    has not named it yet (its test and margins ask more), the loop goes on.
+    has not named it yet (its test and margins ask more), the loop goes on. Nor does a name
+    whose trial-time check could not decide (fewer than
+    :data:`~attainment_lite.discrepancy.times.MIN_PAIRS` measured successes to re-run): a
+    name reached on a dozen trials has passed a check with no power, and a cause outside the
+    catalogue with the name's success signature (a heavier wheel rotor for a torque limit)
+    is told apart by its times only; the loop goes on until the check can speak or the budget ends.
     """
-    if report is not None and report["named"] is not None:
+    if report is not None and report["named"] is not None and _time_checked(report):
         return "named"
     if n_trials >= budget:
         return "budget"
