@@ -15,6 +15,20 @@ import subprocess
 
 from conftest import ROOT
 
+#: The kernel's own shutdown race, logged after every cell has run (papermill has already
+#: succeeded): ipykernel flushes stderr onto a socket pyzmq has just closed
+#: (``ZMQError: Socket operation on non-socket``; upstream, e.g. spyder-ide/spyder#17615).
+#: Only this block is set aside; any other traceback still fails the test.
+KERNEL_SHUTDOWN_NOISE = re.compile(
+    r"ERROR:tornado\.general:Uncaught exception in ZMQStream callback\nTraceback \(most recent call last\):\n"
+    r"(?:[ \t].*\n)+zmq\.error\.ZMQError: Socket operation on non-socket\n?")
+
+
+def without_kernel_shutdown_noise(stderr: str) -> str:
+    """``stderr`` with the kernel's shutdown-race traceback removed (see :data:`KERNEL_SHUTDOWN_NOISE`)."""
+    return KERNEL_SHUTDOWN_NOISE.sub("", stderr)
+
+
 #: Commands that need what a test machine has not, and why.
 NOT_HERE = {"tcp://scheduler": "needs a dask scheduler at a made-up address",
             "jupyter lab": "opens an interactive server"}
@@ -45,6 +59,19 @@ def test_the_readme_has_the_commands_a_reader_is_told_to_run():
     assert not [c for c in readme_commands() if "[" in c or "photo.png" in c]  # runnable as written
 
 
+def test_only_the_kernels_shutdown_race_is_set_aside():
+    noise = ("Executing:  75%\nERROR:tornado.general:Uncaught exception in ZMQStream callback\n"
+             "Traceback (most recent call last):\n"
+             '  File "/x/zmq/eventloop/zmqstream.py", line 585, in _log_error\n    f.result()\n'
+             '  File "zmq/backend/cython/_zmq.py", line 190, in zmq.backend.cython._zmq._check_rc\n'
+             "zmq.error.ZMQError: Socket operation on non-socket\n\nExecuting: 100%\n")
+    assert "Traceback" not in without_kernel_shutdown_noise(noise)
+    real = 'Traceback (most recent call last):\n  File "cli.py", line 3, in main\nValueError: bad\n'
+    assert "Traceback" in without_kernel_shutdown_noise(noise + real)
+    other_zmq = noise.replace("Socket operation on non-socket", "Address already in use")
+    assert "Traceback" in without_kernel_shutdown_noise(other_zmq)
+
+
 def test_every_readme_command_runs_as_written(tmp_path):
     for name in (".venv", "data", "book"):
         os.symlink(ROOT / name, tmp_path / name)
@@ -54,7 +81,7 @@ def test_every_readme_command_runs_as_written(tmp_path):
             continue
         proc = subprocess.run(command, shell=True, cwd=tmp_path, capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, f"{command}\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}"
-        assert "Traceback" not in proc.stderr, f"{command}\n{proc.stderr[-2000:]}"
+        assert "Traceback" not in without_kernel_shutdown_noise(proc.stderr), f"{command}\n{proc.stderr[-2000:]}"
         ran.append(command)
     assert len(ran) >= 10
     for written in ("out.json", "ramp.png", "measured.csv", "report.json", "active.parquet", "first.csv", "next.csv"):
