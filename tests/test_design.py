@@ -93,8 +93,8 @@ def test_the_stopping_rule_stops_on_a_name_the_budget_or_too_little_to_learn():
     assert should_stop(unnamed, 1e-4, 10, budget=100, leading_cause="payload") is None  # the diagnosis asks more
     assert should_stop(unnamed, 0.1, 10, budget=100) is None
     # a name whose trial times could not be checked (too few successes re-run) is provisional
-    unchecked = {"named": "torque_limit", "time_check": {"n_pairs": {"20": 6}}}
-    checked = {"named": "torque_limit", "time_check": {"n_pairs": {"20": 6, "81.25": 12}}}
+    unchecked = {"named": "torque_limit", "time_check": {"decided": False}}
+    checked = {"named": "torque_limit", "time_check": {"decided": True}}
     assert should_stop(unchecked, 0.1, 14, budget=100) is None
     assert should_stop(unchecked, 0.1, 100, budget=100) == "budget"
     assert should_stop(checked, 0.1, 30, budget=100) == "named"

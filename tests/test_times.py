@@ -77,9 +77,36 @@ def test_a_cause_slower_everywhere_is_withdrawn():
     assert all(s > 0 for s in result["median_shift_s"].values())
 
 
+@dataclass(frozen=True)
+class FailsAboveRunner(TimedRunner):
+    """As :class:`TimedRunner`, but fails above ``limit_deg``: few of the measured successes succeed again."""
+
+    limit_deg: float = 20.0
+
+    def __call__(self, ice, angle_deg, kp, ki, kd, seed, *, record=False):
+        from attainment_lite.sim.trial import TrialResult
+
+        result = super().__call__(ice, angle_deg, kp, ki, kd, seed)
+        ok = result.success and angle_deg < self.limit_deg
+        return TrialResult(ok, "none" if ok else "stalled", result.time_s, 1.0, 1.0 if ok else 0.4, 0.0)
+
+
+def test_a_phi_with_too_few_pairs_cannot_decide_so_the_next_is_tried():
+    asked = []
+
+    def runner(effect, phi):
+        asked.append(float(phi))
+        return FailsAboveRunner(float(phi), limit_deg=3.0) if phi == 1.0 else TimedRunner(float(phi))
+
+    result = time_check(_measured(5.0), "payload", [1.0, 5.0], runner=runner, n_jobs=1)
+    assert asked == [1.0, 5.0] and result["n_pairs"]["1"] < MIN_PAIRS <= result["n_pairs"]["5"], result
+    assert result["agrees"] and result["decided"]
+
+
 def test_too_few_successes_say_nothing_and_times_are_needed():
     small = _measured(5.0, n=12)
-    assert time_check(small, "payload", [9.0], runner=_runner, n_jobs=1)["agrees"]
+    result = time_check(small, "payload", [9.0], runner=_runner, n_jobs=1)
+    assert result["agrees"] and not result["decided"]
     assert has_times(small) and not has_times(small.drop(columns="time_s"))
     assert not has_times(small.assign(time_s=np.nan))
     with pytest.raises(ValueError, match="max_points"):

@@ -49,7 +49,6 @@ from .explain import OTHER, explain
 from .likelihood import has_error_model
 from .other import AMPLITUDES, other_log_evidence
 from .reasons import has_reasons, reason_profiles
-from .times import MIN_PAIRS
 from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 
 __all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
@@ -388,7 +387,7 @@ def start_trials(k: int = START_N, *, constraints: LabConstraints = LabConstrain
 def _time_checked(report: dict) -> bool:
     """Whether a name's trial-time check could decide (or there was none to run: no times, or switched off)."""
     timing = report.get("time_check")
-    return timing is None or max(timing["n_pairs"].values(), default=0) >= MIN_PAIRS
+    return timing is None or timing["decided"]
 
 
 def should_stop(report: dict | None, next_information: float | None, n_trials: int, *, budget: int,
@@ -401,8 +400,8 @@ def should_stop(report: dict | None, next_information: float | None, n_trials: i
     while the leading cause is the nominal simulator: then more trials would not change
     the verdict. When the design's posterior already holds one effect but the diagnosis
     has not named it yet (its test and margins ask more), the loop goes on. Nor does a name
-    whose trial-time check could not decide (fewer than
-    :data:`~attainment_lite.discrepancy.times.MIN_PAIRS` measured successes to re-run): a
+    whose trial-time check could not decide (no φ with
+    :data:`~attainment_lite.discrepancy.times.MIN_PAIRS` successes both measured and re-run): a
     name reached on a dozen trials has passed a check with no power, and a cause outside the
     catalogue with the name's success signature (a heavier wheel rotor for a torque limit)
     is told apart by its times only; the loop goes on until the check can speak or the budget ends.

@@ -20,7 +20,7 @@ computed. ``detection.replay`` is null unless the measured points were replayed 
 nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_value``,
 ``pooled_p``, ``cells_p``, ``n_points``, ``measured_counts``, ``replayed_counts``,
 ``reasons``); ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
-is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``p_values``,
+is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``decided``, ``p_values``,
 ``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``replay_check`` is null unless
 a name was given where the replay had detected the discrepancy, or the failure reasons'
 check refuted the best candidate (its reason model is an emulator; the replay decides); then it is

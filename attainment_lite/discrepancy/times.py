@@ -73,9 +73,11 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
     Returns
     -------
     dict
-        ``agrees`` (bool; True when the check cannot decide), ``p_values`` and
+        ``agrees`` (bool; True when the check cannot decide), ``decided`` (whether some φ
+        had :data:`MIN_PAIRS` pairs: a check that could speak), ``p_values`` and
         ``median_shift_s`` per φ re-run (re-run minus measured, seconds; the φ after the
-        first that agrees are not re-run), ``n_pairs`` per φ,
+        first that agrees on :data:`MIN_PAIRS` pairs or more are not re-run; one with fewer
+        pairs cannot decide, so the next is tried), ``n_pairs`` per φ,
         ``n_points`` re-run, and ``reason`` in words.
     """
     check_positive_int(max_points, "max_points")
@@ -99,8 +101,8 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
             p_values[key] = 1.0
         else:
             p_values[key] = float(stats.wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
-        if p_values[key] >= ALPHA:
-            break  # one φ that agrees decides: the rest cannot withdraw the name
+        if p_values[key] >= ALPHA and len(d) >= MIN_PAIRS:
+            break  # one φ that agrees, on enough pairs, decides: the rest cannot withdraw the name
     rejected = all(p < ALPHA for p in p_values.values())
     signs = {np.sign(s) for s in shifts.values() if np.isfinite(s)}
     agrees = not (rejected and len(signs) == 1 and 0 not in signs)
@@ -111,5 +113,6 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
         slower = next(iter(signs)) > 0
         reason = (f"the measured successes are {'faster' if slower else 'slower'} than {effect} makes them at every "
                   f"φ of its interval ({words}): the re-run {effect} is {'slower' if slower else 'faster'}")
-    return {"agrees": bool(agrees), "p_values": p_values, "median_shift_s": shifts, "n_pairs": n_pairs,
-            "n_points": int(len(points)), "reason": reason}
+    decided = any(v >= MIN_PAIRS for v in n_pairs.values())
+    return {"agrees": bool(agrees), "decided": decided, "p_values": p_values, "median_shift_s": shifts,
+            "n_pairs": n_pairs, "n_points": int(len(points)), "reason": reason}
