@@ -138,14 +138,14 @@ def _ambiguous_part(emulators, reasons) -> dict:
         sobol = trust_cases.as_measured(run_sweep(sobol_design(150, seed=case.seed), CASES_DIR / f"design_short_{i:02d}",
                                                   runner=twin, progress=False))
         report = _diagnose(sobol, emulators, reasons)
-        label = "no_discrepancy" if report is None else _label(report)
+        label = _label(report)
         verdicts.append(label)
         row = {"truth": effect, "phi": case.phi, "sobol_150": label}
         if label == "ambiguous" and len(rows) < SHORT_KEEP:
             row["between"] = report["ambiguous_between"]
             more = closed_loop(twin, emulators, k=K, budget=180, reasons=reasons, seed=case.seed % 2**31,
                                n_boot=1000, measured=sobol)
-            row["after_30"] = "no_discrepancy" if more["report"] is None else _label(more["report"])
+            row["after_30"] = _label(more["report"])
             row["resolved_30"] = row["after_30"] == effect
             row["trials"] = int(more["history"]["n_trials"].iloc[-1])
             rows.append(row)
@@ -204,14 +204,14 @@ def run() -> dict:
                                ("fixed", _measure_fixed(fixed, case, i))):
             for n in (*PREFIXES, 150) if name == "sobol" else PREFIXES:
                 report = _diagnose(measured.iloc[:n], emulators, reasons)
-                row[f"{name}_{n}"] = "no_discrepancy" if report is None else _label(report)
+                row[f"{name}_{n}"] = _label(report)
         # sequential
         result = closed_loop(case["twin"], emulators, k=K, budget=BUDGET, reasons=reasons, seed=case["seed"] % 2**31,
                              n_boot=1000)
         history = result["history"]
         row["sequential_stopped"] = result["stopped"]
         row["sequential_n"] = int(history["n_trials"].iloc[-1])
-        row["sequential_label"] = "no_discrepancy" if result["report"] is None else _label(result["report"])
+        row["sequential_label"] = _label(result["report"])
         row["sequential_any_alarm"] = bool((history["verdict"].fillna("no_discrepancy") != "no_discrepancy").any())
         if case["kind"] == "catalogue" and row["sobol_150"] == "ambiguous":
             more = closed_loop(case["twin"], emulators, k=K, budget=180, reasons=reasons,
@@ -222,7 +222,7 @@ def run() -> dict:
                 if row[f"sobol_{start}"] != case["truth"]:
                     more = closed_loop(case["twin"], emulators, k=K, budget=start + CONTINUE_N, reasons=reasons,
                                        seed=case["seed"] % 2**31, n_boot=1000, measured=case["sobol"].iloc[:start])
-                    row[f"continued_{start}"] = "no_discrepancy" if more["report"] is None else _label(more["report"])
+                    row[f"continued_{start}"] = _label(more["report"])
         rows.append(row)
         print(f"  {i + 1}/{len(cases)} {row['kind']} {row['truth'] or row.get('cause') or ''}: sobol150 "
               f"{row['sobol_150']}, sequential {row['sequential_label']} at {row['sequential_n']}", flush=True)
@@ -262,6 +262,9 @@ def _ambiguous_figures(figures: dict, part: dict) -> dict:
 
 
 def _label(report) -> str:
+    """A diagnosis in one word: the name, or the verdict; ``no_discrepancy`` where there was none (one outcome only)."""
+    if report is None:
+        return "no_discrepancy"
     named = report["named"]
     return report["verdict"] if named is None else (named if isinstance(named, str) else "+".join(named))
 

@@ -453,10 +453,9 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
             warnings.simplefilter("ignore", CopiedRowsWarning)
             checked = validate_measured(measured[["trial_id", *[c for c in columns if c in measured.columns]]],
                                         min_trials=1, both_outcomes=False)
-        # the batches' diagnoses wait for both outcomes (a start all one way says little, and every look
-        # at a growing set is one more chance of a false alarm); the last one reads whatever was measured
-        # the replay on the simulator is one test of the final trials, not one per batch (repeated looks
-        # at a growing set would add up their false alarms): the loop's diagnoses read the emulators alone
+        # every look at a growing set is one more chance of a false alarm: the batches' diagnoses wait for
+        # both outcomes and read the emulators alone; the last one reads whatever was measured and adds
+        # the replay on the simulator (one test of the final trials, not one per batch)
         both = 0 < checked["success"].sum() < len(checked)
         report = explain(checked, emulators, n_boot=n_boot, seed=seed, reasons=reasons, pairs=False,
                          replay=False) if both else None
