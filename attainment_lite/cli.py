@@ -8,7 +8,7 @@
     attainment-lite measure --twin "payload=25,control_latency=0.05" --n 150 --seed 7 --out measured.csv
     attainment-lite diagnose measured.csv [--json report.json] [--no-gain] [--no-time-check] [--no-replay]
                           [--design-n 256]
-    attainment-lite next-trials measured.csv --k 4 [--angles 5,10,15,20,25] [--same-ice] --out next.csv
+    attainment-lite next-trials measured.csv --k 4 [--angles 5,10,15,20,25] [--same-ice] [--confirm EFFECT=PHI] --out next.csv
     attainment-lite next-trials --start --k 8 --out first.csv
     attainment-lite fix --ice 1 --angle 13.5 --kp 0.05 --ki 1e-6 --kd 0 [--counterfactual angle_deg] [--verify 20]
     attainment-lite predict --image photo.png --kp 0.5 --ki 1e-5 --kd 0 [--ice threshold|probability]
@@ -226,6 +226,23 @@ def _parse_angles(text: str | None):
         raise ValueError(f"--angles must be comma-separated degrees such as 5,10,15; got {text!r}") from None
 
 
+def _parse_confirm(text, emulators):
+    """``--confirm EFFECT=PHI`` as (effect, φ) inside the effect's prior, or None."""
+    if text is None:
+        return None
+    effect, sep, value = text.partition("=")
+    try:
+        phi = float(value)
+    except ValueError:
+        phi = None
+    if not sep or phi is None or effect not in emulators.grids_:
+        raise ValueError(f"--confirm must be EFFECT=PHI with EFFECT one of {', '.join(emulators.grids_)}; got {text!r}")
+    low, high = emulators.prior(effect)
+    if not low <= phi <= high:
+        raise ValueError(f"--confirm: φ of {effect} must lie in [{low:g}, {high:g}]; got {phi:g}")
+    return effect, phi
+
+
 def _next_trials(args) -> int:
     from .discrepancy.design import LabConstraints, next_trials, start_trials
     from .runs.measured import check_measured_path, load_measured
@@ -245,6 +262,8 @@ def _next_trials(args) -> int:
             except ValueError:
                 raise ValueError(f"--{axis}-limits must be LOW,HIGH; got {limits!r}") from None
     constraints = LabConstraints(angles=_parse_angles(args.angles), same_ice=args.same_ice, gains=gains)
+    if args.start and args.confirm is not None:
+        raise ValueError("--confirm needs the measured file whose name it confirms (not --start)")
     if args.start:
         table = start_trials(k, constraints=constraints, seed=seed)
         print(f"{len(table)} space-filling trials to start with (nothing measured yet)")
@@ -257,7 +276,8 @@ def _next_trials(args) -> int:
         reasons = load_reason_model() if has_reasons(measured) else None
         print(f"choosing {k} trials among {args.pool} candidates ...", file=sys.stderr)
         table = next_trials(measured, emulators, k, constraints=constraints, reasons=reasons, seed=seed,
-                            pool_n=check_positive_int(args.pool, "--pool"), progress=True)
+                            pool_n=check_positive_int(args.pool, "--pool"), progress=True,
+                            confirm=_parse_confirm(args.confirm, emulators))
         probs = ", ".join(f"{c} {p:.2f}" for c, p in sorted(table.attrs["cause_probabilities"].items(),
                                                             key=lambda kv: -kv[1]))
         print(f"after {len(measured)} measured trials, P(cause): {probs}")
@@ -494,6 +514,8 @@ def build_parser() -> argparse.ArgumentParser:
     for gain in ("kp", "ki", "kd"):
         nt.add_argument(f"--{gain}-limits", default=None, metavar="LOW,HIGH", help=f"limits of {gain}")
     nt.add_argument("--pool", type=int, default=256, help="candidate points the batch is chosen from")
+    nt.add_argument("--confirm", default=None, metavar="EFFECT=PHI",
+                    help="a name whose trial-time check could not decide: choose trials where it predicts success")
     nt.add_argument("--seed", type=int, default=0)
     nt.add_argument("--out", required=True, help="file of the next trials to write (.csv, .parquet)")
     nt.add_argument("--force", action="store_true", help=_FORCE_HELP)

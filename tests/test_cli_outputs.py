@@ -65,6 +65,21 @@ def test_a_report_never_prints_minus_zero():
     assert "log Bayes factor 0.0" in text and "-0.0" not in text
 
 
+def test_a_name_whose_times_could_not_decide_says_which_trials_would_let_them():
+    from attainment_lite.discrepancy.report import report_text
+
+    cells = pd.DataFrame(columns=["ice", "angle_deg", "kp", "measured_rate", "measured_low", "measured_high",
+                                  "simulated_rate", "n", "p_value"])
+    candidate = {"effect": "torque_limit", "phi": 40.0, "phi_low": 35.0, "phi_high": 45.0, "nominal_phi": 90.0,
+                 "loglik_gain": 9.0, "log_bf": 6.0, "cv_gain": 0.05}
+    timing = {"agrees": True, "decided": False, "n_points": 6, "reason": "the measured successes' times agree"}
+    report = {"verdict": "explained", "effect": "torque_limit", "phi": 40.0, "reason": "torque_limit = 40",
+              "n_trials": 20, "p_value": 0.001, "detection": {"cells": cells}, "candidates": [candidate],
+              "time_check": timing}
+    assert "next-trials --confirm torque_limit=40" in report_text(report)
+    assert "could not decide" not in report_text({**report, "time_check": {**timing, "decided": True}})
+
+
 def test_the_radians_hint_names_nothing_the_command_line_cannot_pass(tmp_path, capsys):
     path = tmp_path / "radians.csv"
     pd.DataFrame({"ice": [0, 1, 0, 1], "angle_deg": [0.1, 0.2, 0.3, 0.4], "kp": 0.5, "ki": 0.0, "kd": 0.0,

@@ -118,6 +118,32 @@ def test_a_batch_on_the_emulators_keeps_one_ice_set_up_and_the_ramp_settings(emu
                                                        "control_latency", "angle_bias", "other"}
 
 
+@pytest.mark.parametrize("same_ice", [False, True])
+def test_a_batch_confirming_a_name_goes_where_the_name_predicts_successes(emulators, same_ice):
+    """A name awaiting its trial-time check needs measured successes: the batch is chosen where it predicts them."""
+    from attainment_lite.discrepancy.design import CONFIRM_P
+    from attainment_lite.discrepancy.uncertainty import predictive
+
+    effect, phi = "control_latency", float(emulators.grids_["control_latency"][1])
+
+    def p_named(table):
+        return predictive(emulators.effect_bases(emulators.marginal_bases(table[list(AXES)]), effect, [phi])[0])
+
+    c = LabConstraints(same_ice=same_ice)
+    free = next_trials(None, emulators, 4, constraints=c, seed=SEED, pool_n=64)
+    confirming = next_trials(None, emulators, 4, constraints=c, seed=SEED, pool_n=64, confirm=(effect, phi))
+    assert p_named(free).min() < 0.5                      # the information alone goes where the name fails
+    assert p_named(confirming).min() >= CONFIRM_P, p_named(confirming)
+    assert confirming.attrs["confirming"] == (effect, phi) and free.attrs["confirming"] is None
+    assert (confirming["expected_information"] >= 0).all() and confirming["ice"].nunique() <= (1 if same_ice else 2)
+
+
+@pytest.mark.parametrize("confirm, match", [(("nominal", 0.0), "confirm: expected"), (("payload", float("nan")), "finite")])
+def test_a_confirming_batch_refuses_a_cause_without_phi(emulators, confirm, match):
+    with pytest.raises(ValueError, match=match):
+        next_trials(None, emulators, 2, seed=SEED, pool_n=16, confirm=confirm)
+
+
 def test_the_closed_loop_names_a_strong_hidden_effect_within_a_few_batches(emulators):
     from attainment_lite.discrepancy import load_reason_model
 
@@ -165,6 +191,26 @@ def test_next_trials_from_the_command_line_writes_a_plan_and_refuses_bad_input(t
     assert main(["next-trials", "--start", "--angles", "5;10", "--out", fresh]) == 2
     assert "--angles must be comma-separated" in capsys.readouterr().err
     assert main(["next-trials", "--start", "--out", str(tmp_path / "plan.txt")]) == 2
+
+
+def test_next_trials_confirms_a_name_from_the_command_line_and_refuses_a_bad_one(tmp_path, capsys):
+    measured = start_trials(6, seed=SEED)[list(AXES)]
+    measured["success"] = [True, False, True, True, False, True]
+    measured["failure_reason"] = ["none", "stalled", "none", "none", "slid_back", "none"]
+    measured["time_s"] = [5.0, 12.0, 6.5, 4.2, 9.0, 7.7]
+    path = tmp_path / "measured.csv"
+    measured.to_csv(path, index_label="trial_id")
+    out = tmp_path / "next.csv"
+    assert main(["next-trials", str(path), "--k", "3", "--pool", "32", "--confirm", "payload=30",
+                 "--out", str(out)]) == 0
+    assert len(pd.read_csv(out)) == 3
+    capsys.readouterr()
+    for bad, words in (("payload", "--confirm must be EFFECT=PHI"), ("mass=3", "--confirm must be EFFECT=PHI"),
+                       ("payload=99", "--confirm: φ of payload must lie in [0, 40]")):
+        assert main(["next-trials", str(path), "--confirm", bad, "--out", str(tmp_path / "x.csv")]) == 2
+        assert words in capsys.readouterr().err
+    assert main(["next-trials", "--start", "--confirm", "payload=30", "--out", str(tmp_path / "y.csv")]) == 2
+    assert "--confirm needs the measured file" in capsys.readouterr().err
 
 
 def test_start_trials_are_space_filling_and_share_the_ice_when_asked():

@@ -54,7 +54,7 @@ from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 __all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
            "batch_information", "pair_information", "information_map",
            "next_trials", "start_trials", "should_stop", "closed_loop", "PHI_POINTS",
-           "POOL_N", "N_SAMPLES", "START_N"]
+           "POOL_N", "N_SAMPLES", "START_N", "CONFIRM_P"]
 
 #: φ values per effect in the hypotheses (evenly over the prior, the emulated values added).
 PHI_POINTS = 13
@@ -64,6 +64,8 @@ POOL_N = 256
 N_SAMPLES = 384
 #: Trials of the space-filling start when nothing is measured yet.
 START_N = 8
+#: Success probability, under a name awaiting its trial-time check, of a confirming trial's point.
+CONFIRM_P = 0.7
 _ANGLE = AXES.index("angle_deg")
 
 
@@ -294,8 +296,26 @@ def _greedy(O, posterior, k, seed, allowed=None, progress: bool = False) -> tupl
     return chosen, gains
 
 
+def _likely_successes(O, posterior: CausePosterior, confirm, k: int) -> np.ndarray:
+    """The pool points where the cause ``confirm`` = (effect, φ) succeeds with probability ≥ :data:`CONFIRM_P`.
+
+    The hypothesis of that effect nearest φ gives the probability; where fewer than ``k``
+    points reach it, the ``k`` likeliest are allowed.
+    """
+    effect, phi = confirm
+    causes = np.array(posterior.causes)
+    if effect not in set(causes) or effect in (NOMINAL, OTHER):
+        raise ValueError(f"confirm: expected (a catalogue effect, φ); got {confirm!r}")
+    if not np.isfinite(float(phi)):
+        raise ValueError(f"confirm: φ must be a finite number; got {phi!r}")
+    rows = np.flatnonzero(causes == effect)
+    p = O[rows[np.argmin(np.abs(posterior.phis[rows] - float(phi)))], :, 0]
+    return p >= min(CONFIRM_P, np.sort(p)[-min(k, len(p))])
+
+
 def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constraints: LabConstraints = LabConstraints(),
-                reasons=None, seed: int = 0, pool_n: int = POOL_N, progress: bool = False) -> pd.DataFrame:
+                reasons=None, seed: int = 0, pool_n: int = POOL_N, progress: bool = False,
+                confirm: tuple[str, float] | None = None) -> pd.DataFrame:
     """The next ``k`` trials that tell the causes apart best, as a table a lab can run.
 
     Columns: the point x (:data:`~attainment_lite.space.AXES`), ``setup`` (the ice state and
@@ -303,23 +323,31 @@ def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constra
     (what the trial adds to the batch's information about the cause, nats, in the order
     chosen). ``attrs`` holds ``information`` (the batch's, nats), ``information_success_only``
     (the same batch were the failures' reasons not recorded), ``cause_probabilities`` (before
-    the batch) and ``separating`` (which measurement would separate the two leading causes).
+    the batch), ``separating`` (which measurement would separate the two leading causes) and
+    ``confirming`` (``confirm``, below).
     With nothing measured (``measured`` None or empty) the trials are chosen for the prior;
     a first batch of :data:`START_N` space-filling trials is the usual start (:func:`start_trials`).
+
+    ``confirm`` = (effect, φ̂): a name the diagnosis gave whose trial-time check could not
+    decide (too few measured successes to re-run). The batch is then chosen, still by its
+    information, among points where that cause succeeds with probability ≥
+    :data:`CONFIRM_P`: each trial likely adds a success whose time the check can compare.
     """
     k, seed = check_positive_int(k, "k"), check_seed(seed)
     posterior = cause_posterior(measured, emulators, reasons=reasons)
     pool = candidate_pool(constraints, n=pool_n, seed=seed)
     O = outcome_probabilities(pool, emulators, posterior, reasons)
+    likely = np.ones(len(pool), bool) if confirm is None else _likely_successes(O, posterior, confirm, k)
     if constraints.same_ice:
         options = []
         for ice in (0, 1):
-            allowed = pool["ice"].to_numpy() == ice
-            chosen, gains = _greedy(O, posterior, k, seed, allowed, progress)
-            options.append((sum(gains), chosen, gains))
+            allowed = (pool["ice"].to_numpy() == ice) & likely
+            if allowed.any():
+                chosen, gains = _greedy(O, posterior, k, seed, allowed, progress)
+                options.append((sum(gains), chosen, gains))
         _, chosen, gains = max(options, key=lambda o: o[0])
     else:
-        chosen, gains = _greedy(O, posterior, k, seed, progress=progress)
+        chosen, gains = _greedy(O, posterior, k, seed, None if confirm is None else likely, progress=progress)
     table = pool.iloc[chosen].reset_index(drop=True)
     table.insert(len(AXES), "setup", [f"{'ice' if r.ice else 'no ice'}, ramp {r.angle_deg:.3g}°" for r in table.itertuples()])
     table["expected_information"] = gains
@@ -328,7 +356,7 @@ def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constra
         information=float(sum(gains)),
         information_success_only=float(batch_information(success_only, posterior, chosen[:-1], seed=seed)[chosen[-1]])
         if reasons is not None else float(sum(gains)),
-        cause_probabilities=posterior.cause_probabilities().to_dict(),
+        cause_probabilities=posterior.cause_probabilities().to_dict(), confirming=confirm,
         separating=_separating_measurement(posterior, O, chosen, reasons is not None, seed=seed))
     return table
 
@@ -390,6 +418,13 @@ def _time_checked(report: dict) -> bool:
     return timing is None or timing["decided"]
 
 
+def _awaiting_time_check(report: dict | None) -> tuple[str, float] | None:
+    """(effect, φ̂) of a single name whose trial-time check could not decide yet, else None."""
+    if report is None or report["verdict"] != "explained" or _time_checked(report):
+        return None
+    return report["effect"], float(report["phi"])
+
+
 def should_stop(report: dict | None, next_information: float | None, n_trials: int, *, budget: int,
                 min_information: float = 0.001, leading_cause: str | None = None) -> str | None:
     """Why to stop, or None: a name with its margin, the budget, or nothing left to learn about the cause.
@@ -404,7 +439,8 @@ def should_stop(report: dict | None, next_information: float | None, n_trials: i
     :data:`~attainment_lite.discrepancy.times.MIN_PAIRS` successes both measured and re-run): a
     name reached on a dozen trials has passed a check with no power, and a cause outside the
     catalogue with the name's success signature (a heavier wheel rotor for a torque limit)
-    is told apart by its times only; the loop goes on until the check can speak or the budget ends.
+    is told apart by its times only; the loop goes on until the check can speak or the budget ends,
+    its next batches chosen where the name predicts successes (:func:`next_trials`' ``confirm``).
     """
     if report is not None and report["named"] is not None and _time_checked(report):
         return "named"
@@ -463,11 +499,11 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
         nxt, information = None, None
         if reason is None:
             nxt = next_trials(checked, emulators, min(k, budget - len(checked)), constraints=constraints,
-                              reasons=reasons, seed=seed + batch + 1)
+                              reasons=reasons, seed=seed + batch + 1, confirm=_awaiting_time_check(report))
             probs, information = pd.Series(nxt.attrs["cause_probabilities"]), nxt.attrs["information"]
             reason = should_stop(report, information, len(checked), budget=budget,
                                  min_information=min_information, leading_cause=str(probs.idxmax()))
-            if reason is None and information < min_information:
+            if reason is None and information < min_information and nxt.attrs["confirming"] is None:
                 # nothing the design could tell apart: a space-filling batch serves the diagnosis's own test
                 nxt = start_trials(len(nxt), constraints=constraints, seed=seed + 1000 + batch)
         else:

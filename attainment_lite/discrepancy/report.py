@@ -38,6 +38,7 @@ import math
 import numpy as np
 
 from ..validation import count, fixed
+from .times import MIN_PAIRS
 
 __all__ = ["report_text", "report_json", "gain_summary"]
 
@@ -113,6 +114,10 @@ def report_text(report: dict) -> str:
         where = count(timing["n_points"], "measured success", "measured successes")
         verdict = "the name stands" if timing["agrees"] else "the name is withdrawn"
         lines.append(f"trial times, re-simulated at {where}: {timing['reason']} -> {verdict}")
+        if not timing["decided"] and report.get("effect") is not None:
+            lines.append(f"  the times could not decide (fewer than {MIN_PAIRS} successes both measured and re-run): "
+                         f"trials where {report['effect']} predicts success would let them "
+                         f"(next-trials --confirm {report['effect']}={report['phi']:.3g})")
     confirm = report.get("replay_check")
     if confirm is not None:
         lines.append(f"the name replayed at the measured points: {confirm['reason']} -> "
