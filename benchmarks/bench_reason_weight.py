@@ -1,0 +1,98 @@
+"""The failures' reasons in φ's interval: how much weight their likelihood can carry and the interval stay calibrated.
+
+The reason model (:mod:`attainment_lite.discrepancy.reasons`) is a k-nearest-neighbour
+estimate from each emulated run, blended linearly in φ between runs; its own error is
+not counted, so the joint likelihood ℓ_success(φ) + ℓ_reasons(φ) is too sharp where a
+reason's share changes between two runs. Until issue #24's fifth session the interval
+of φ was the hull of the success-only and the joint intervals, which sets the reasons'
+information aside (coverage 0.967, widths 1.4–4.9 times the joint Cramér–Rao bound).
+
+Here the reasons enter the interval with a weight w (a power likelihood, calibrated on
+held-out simulations as Syring and Martin 2019 calibrate a generalised posterior): the
+90 % highest-density interval of ℓ_success(φ) + w ℓ_reasons(φ), for each w of
+:data:`WEIGHTS`, on **calibration cases** the diagnosis's bench never sees -- hidden
+catalogue effects drawn from the detectable bands, :data:`N_CASES` at n = 150 and 300,
+seeds shared with nothing else, each on its own Sobol design (simulated once and cached
+under ``_build/bench/cases/``). Reported per w: the coverage of the true φ and each
+effect's median width as a fraction of its prior; and the same for the hull.
+
+The rule, written (and committed) before the first run, 2026-12-24: the chosen weight
+is the largest w of :data:`WEIGHTS` whose coverage is at least :data:`MIN_COVERAGE`.
+The bench's own judge of the choice is ``bench_discrepancy``'s ``phi_coverage_90`` on
+its 60 naming cases, which this calibration does not read.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from attainment_lite.discrepancy.cases import draw_case
+from attainment_lite.discrepancy.emulator import load_emulators
+from attainment_lite.discrepancy.evidence import hpd_interval
+from attainment_lite.discrepancy.likelihood import marginal_evidence
+from attainment_lite.discrepancy.reasons import load_reason_model, reason_profiles
+from attainment_lite.runs.designs import sobol_design
+from attainment_lite.sim.effects import Twin
+from attainment_lite.space import AXES
+
+from . import trust_cases
+from .trust_cases import TRUST_SEED
+
+QUICK = os.environ.get("ATTAINMENT_BENCH_QUICK") == "1"
+#: Calibration cases per n (written before the first run).
+N_CASES = {150: 20, 300: 10}
+#: The reasons' weights tried (0: success alone; 1: the joint likelihood).
+WEIGHTS = (0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
+#: Coverage the chosen weight must keep on the calibration cases.
+MIN_COVERAGE = 0.9
+CREDIBLE = 0.9
+
+
+def calibration_cases():
+    """The calibration cases and their measured trials (cached), n = 150 then 300."""
+    out = []
+    for n, k in N_CASES.items():
+        rng = np.random.default_rng([TRUST_SEED, 24, n])  # trust_cases draws from [TRUST_SEED, n]
+        for i in range(2 if QUICK else k):
+            case = draw_case(rng, n=n)
+            trials = trust_cases._run(f"reason_weight_n{n}_{i:02d}", sobol_design(n, seed=case.seed),
+                                      Twin(case.effects()))
+            out.append((case, trust_cases.as_measured(trials)))
+    return out
+
+
+def _profiles(measured, emulators, reasons, effect):
+    """(φ grid, ℓ_success(φ), ℓ_reasons(φ)) of the case's true effect, as the diagnosis computes them."""
+    X, y = measured[list(AXES)], measured["success"].to_numpy(bool)
+    marginal = marginal_evidence(y, emulators, emulators.bases(X))
+    phi, success = marginal["profiles"][effect]
+    return phi, success, reason_profiles(measured, reasons, {effect: phi})["profiles"][effect]
+
+
+def run() -> dict:
+    emulators, reasons = load_emulators(), load_reason_model()
+    rows = []
+    for case, measured in calibration_cases():
+        phi, success, reason = _profiles(measured, emulators, reasons, case.effect)
+        lo, hi = emulators.prior(case.effect)
+        row = {"effect": case.effect, "phi": case.phi, "n": case.n}
+        intervals = {f"w{w:g}": hpd_interval(phi, success + w * reason, CREDIBLE) for w in WEIGHTS}
+        s, j = intervals["w0"], intervals["w1"]
+        intervals["hull"] = (min(s[0], j[0]), max(s[1], j[1]))
+        for key, (a, b) in intervals.items():
+            row[f"{key}_covered"] = bool(a <= case.phi <= b)
+            row[f"{key}_width"] = (b - a) / (hi - lo)
+        rows.append(row)
+        print(f"  {len(rows)} {case.effect} {case.phi:.4g} n={case.n}: "
+              + ", ".join(f"{k} {'in' if row[f'{k}_covered'] else 'OUT'} {row[f'{k}_width']:.3f}" for k in intervals),
+              flush=True)
+    keys = [f"w{w:g}" for w in WEIGHTS] + ["hull"]
+    effects = sorted({r["effect"] for r in rows})
+    coverage = {k: float(np.mean([r[f"{k}_covered"] for r in rows])) for k in keys}
+    widths = {k: {e: float(np.median([r[f"{k}_width"] for r in rows if r["effect"] == e])) for e in effects}
+              for k in keys}
+    ok = [w for w in WEIGHTS if coverage[f"w{w:g}"] >= MIN_COVERAGE]
+    return {"n_cases": len(rows), "coverage_90": coverage, "median_width": widths,
+            "chosen_weight": max(ok) if ok else None, "min_coverage": MIN_COVERAGE, "cases": rows}
