@@ -498,12 +498,13 @@ def closed_loop(twin, emulators, *, k: int = 4, budget: int = 150, start_n: int 
         reason = should_stop(report, None, len(checked), budget=budget, min_information=min_information)
         nxt, information = None, None
         if reason is None:
+            confirm = _awaiting_time_check(report)
             nxt = next_trials(checked, emulators, min(k, budget - len(checked)), constraints=constraints,
-                              reasons=reasons, seed=seed + batch + 1, confirm=_awaiting_time_check(report))
+                              reasons=reasons, seed=seed + batch + 1, confirm=confirm)
             probs, information = pd.Series(nxt.attrs["cause_probabilities"]), nxt.attrs["information"]
             reason = should_stop(report, information, len(checked), budget=budget,
                                  min_information=min_information, leading_cause=str(probs.idxmax()))
-            if reason is None and information < min_information and nxt.attrs["confirming"] is None:
+            if reason is None and information < min_information and confirm is None:
                 # nothing the design could tell apart: a space-filling batch serves the diagnosis's own test
                 nxt = start_trials(len(nxt), constraints=constraints, seed=seed + 1000 + batch)
         else:

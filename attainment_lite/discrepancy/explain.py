@@ -132,14 +132,14 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
         trialwise = profile_log_likelihoods(y, P)
         log_evidence_trialwise, _ = posterior(prof["phi"], trialwise)
         phi = grids[effect]
-        loglik = marginal["profiles"][effect][1] if bases is not None else trialwise
-        success_loglik = loglik
-        estimate_loglik = loglik  # what φ̂ and its interval read
+        success_loglik = marginal["profiles"][effect][1] if bases is not None else trialwise
+        loglik = estimate_loglik = success_loglik  # the evidence's, and what φ̂ and its interval read
         if with_reasons:
-            loglik = loglik + by_reason["profiles"][effect]
+            reasons_loglik = by_reason["profiles"][effect]
+            loglik = success_loglik + reasons_loglik
             # the reason model's own error is not counted (a kNN estimate blended linearly in φ between
             # runs): in φ's posterior its likelihood is tempered, by a weight calibrated on held-out cases
-            estimate_loglik = success_loglik + REASON_WEIGHT * by_reason["profiles"][effect]
+            estimate_loglik = success_loglik + REASON_WEIGHT * reasons_loglik
         log_evidence, _ = posterior(phi, loglik)
         if bases is not None:
             low, high = hpd_interval(phi, estimate_loglik, credible)
