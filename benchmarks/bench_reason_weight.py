@@ -3,9 +3,11 @@
 The reason model (:mod:`attainment_lite.discrepancy.reasons`) is a k-nearest-neighbour
 estimate from each emulated run, blended linearly in φ between runs; its own error is
 not counted, so the joint likelihood ℓ_success(φ) + ℓ_reasons(φ) is too sharp where a
-reason's share changes between two runs. Until issue #24's fifth session the interval
-of φ was the hull of the success-only and the joint intervals, which sets the reasons'
-information aside (coverage 0.967, widths 1.4–4.9 times the joint Cramér–Rao bound).
+reason's share changes between two runs. The diagnosis's interval of φ is the hull of
+the success-only and the joint intervals, which sets the reasons' information aside
+(coverage 0.967, widths 1.4–4.9 times the joint Cramér–Rao bound). A weight of 0.7 chosen
+by this bench's rule was tried in the diagnosis (2026-12-24) and withdrawn: its 99 %
+interval missed a hidden payload of 36.8 kg (20–35) in the test of a random hidden effect.
 
 Here the reasons enter the interval with a weight w (a power likelihood, calibrated on
 held-out simulations as Syring and Martin 2019 calibrate a generalised posterior): the

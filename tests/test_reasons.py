@@ -137,32 +137,3 @@ def test_explain_gives_no_reason_check_without_a_reason_column_and_one_with_it(m
     assert rc["best_effect"] == report["candidates"][0]["effect"]
     assert json.loads(report_json(report))["reason_check"]["p_value"] == rc["p_value"]
     assert "failure reasons (32 failures)" in report_text(report)
-
-
-def test_phi_and_its_interval_read_the_reasons_tempered_by_their_calibrated_weight(model, runs):
-    """φ̂ and its 90 % interval come from ℓ_success + w ℓ_reasons (w = REASON_WEIGHT); the Bayes factor from w = 1."""
-    from attainment_lite.discrepancy import fit_effects, load_emulators
-    from attainment_lite.discrepancy.evidence import hpd_interval, posterior
-    from attainment_lite.discrepancy.likelihood import marginal_evidence
-    from attainment_lite.discrepancy.reasons import REASON_WEIGHT, reason_profiles
-
-    emulators = load_emulators()
-    effect = "control_latency"
-    value = float(emulators.grids_[effect][-2])
-    measured = _run(runs, effect, value).iloc[:150].assign(failure_reason=lambda t: t["failure_reason"].astype(str))
-    row = fit_effects(measured, emulators, reasons=model).set_index("effect").loc[effect]
-    X, y = measured[list(AXES)], measured["success"].to_numpy(bool)
-    marginal = marginal_evidence(y, emulators, emulators.bases(X))
-    phi, success = marginal["profiles"][effect]
-    by_reason = reason_profiles(measured, model, {effect: phi})
-    reasons_ll = by_reason["profiles"][effect]
-    assert 0 < REASON_WEIGHT < 1
-    tempered = success + REASON_WEIGHT * reasons_ll
-    assert (row["phi_low"], row["phi_high"]) == pytest.approx(hpd_interval(phi, tempered, 0.9))
-    assert row["phi"] == pytest.approx(phi[np.argmax(tempered)]) and row["phi_low"] <= row["phi"] <= row["phi_high"]
-    full = posterior(phi, success + reasons_ll)[0] - marginal["l0"] - by_reason["l0"]
-    assert row["log_bf"] == pytest.approx(full)
-    # the reasons narrow the interval, by less than at full weight
-    s_low, s_high = hpd_interval(phi, success, 0.9)
-    j_low, j_high = hpd_interval(phi, success + reasons_ll, 0.9)
-    assert j_high - j_low <= row["phi_high"] - row["phi_low"] <= s_high - s_low

@@ -29,7 +29,7 @@ from ..trials_table import FAILURE_REASONS
 from ..validation import check_positive_int, check_probability, check_seed
 from .emulator import NOMINAL
 
-__all__ = ["REASONS", "REASON_WEIGHT", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
+__all__ = ["REASONS", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
            "reason_profiles", "reason_codes", "reason_check"]
 
 #: The failure reasons, in the order of the model's probability columns ("none" is a success).
@@ -39,11 +39,6 @@ REASONS: tuple[str, ...] = tuple(r for r in FAILURE_REASONS if r != "none")
 _K = 15          # neighbours: about a tenth of a run's failures on one surface
 _STRENGTH = 2.0  # pseudo-trials of the run's overall frequencies added to the k neighbours
 _FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies (none is impossible)
-#: Weight of the reasons' log-likelihood in φ's posterior within an effect (a power likelihood): the model's
-#: own error (a kNN estimate, blended linearly in φ between runs) is not counted, and at full weight the 90 %
-#: interval covered 25 of 30 held-out simulated cases. The largest of 0, 0.05, ..., 1 that covered at least
-#: 90 % of them (28 of 30), by a rule written before it ran (``benchmarks/bench_reason_weight.py``, 2026-12-24).
-REASON_WEIGHT = 0.7
 
 
 class _RunEstimate:
