@@ -22,6 +22,21 @@ The rule, written (and committed) before the first run, 2026-12-24: the chosen w
 is the largest w of :data:`WEIGHTS` whose coverage is at least :data:`MIN_COVERAGE`.
 The bench's own judge of the choice is ``bench_discrepancy``'s ``phi_coverage_90`` on
 its 60 naming cases, which this calibration does not read.
+
+**Second run (the seventh session, 2026-12-24): the 99 % interval, and a mixture.** The
+weight was calibrated at 90 % and failed at 99 % (above). A power likelihood scales the
+reasons' information by one factor at every level, but the reasons' error is not a
+scale: the 99 % interval lives in the tails, where a biased reason estimate moves the
+joint posterior away from the truth. So this run also reports the 99 % coverage of every
+row, and tries a **mixture** posterior: with probability π the reason model is right
+(the joint posterior) and with 1 − π it says nothing about φ (success alone),
+p(φ | data) = π p_joint(φ) + (1 − π) p_success(φ), each normalised on the grid. Its
+level-c interval keeps at least 1 − (1 − c)/(1 − π) of the success-only posterior's
+mass, so its tails are success's while its middle reads the reasons. π of
+:data:`TRUSTS`. The second rule, written and committed before this run: the chosen π is
+the largest of :data:`TRUSTS` whose 90 % coverage is at least :data:`MIN_COVERAGE` *and*
+whose 99 % interval covers every calibration case (30 of 30: at a true 99 % that happens
+three times in four, so the rule leans to the wide side); none, if none does.
 """
 
 from __future__ import annotations
@@ -32,7 +47,7 @@ import numpy as np
 
 from attainment_lite.discrepancy.cases import draw_case
 from attainment_lite.discrepancy.emulator import load_emulators
-from attainment_lite.discrepancy.evidence import hpd_interval
+from attainment_lite.discrepancy.evidence import hpd_interval, mixture_log_density
 from attainment_lite.discrepancy.likelihood import marginal_evidence
 from attainment_lite.discrepancy.reasons import load_reason_model, reason_profiles
 from attainment_lite.runs.designs import sobol_design
@@ -50,6 +65,10 @@ WEIGHTS = (0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 #: Coverage the chosen weight must keep on the calibration cases.
 MIN_COVERAGE = 0.9
 CREDIBLE = 0.9
+#: The mixture's probabilities that the reason model is right (second run, written before it).
+TRUSTS = (0.25, 0.5, 0.75, 0.9)
+#: The levels each interval is computed at (the diagnosis reports 90 %; its tests read 99 %).
+LEVELS = (0.9, 0.99)
 
 
 def calibration_cases():
@@ -80,21 +99,29 @@ def run() -> dict:
         phi, success, reason = _profiles(measured, emulators, reasons, case.effect)
         lo, hi = emulators.prior(case.effect)
         row = {"effect": case.effect, "phi": case.phi, "n": case.n}
-        intervals = {f"w{w:g}": hpd_interval(phi, success + w * reason, CREDIBLE) for w in WEIGHTS}
-        s, j = intervals["w0"], intervals["w1"]
-        intervals["hull"] = (min(s[0], j[0]), max(s[1], j[1]))
-        for key, (a, b) in intervals.items():
-            row[f"{key}_covered"] = bool(a <= case.phi <= b)
-            row[f"{key}_width"] = (b - a) / (hi - lo)
+        for level in LEVELS:
+            tag = f"{level * 100:g}"
+            intervals = {f"w{w:g}": hpd_interval(phi, success + w * reason, level) for w in WEIGHTS}
+            s, j = intervals["w0"], intervals["w1"]
+            intervals["hull"] = (min(s[0], j[0]), max(s[1], j[1]))
+            for trust in TRUSTS:
+                intervals[f"mix{trust:g}"] = hpd_interval(
+                    phi, mixture_log_density(phi, [success + reason, success], [trust, 1 - trust]), level)
+            for key, (a, b) in intervals.items():
+                row[f"{key}_covered_{tag}"] = bool(a <= case.phi <= b)
+                row[f"{key}_width_{tag}"] = (b - a) / (hi - lo)
         rows.append(row)
         print(f"  {len(rows)} {case.effect} {case.phi:.4g} n={case.n}: "
-              + ", ".join(f"{k} {'in' if row[f'{k}_covered'] else 'OUT'} {row[f'{k}_width']:.3f}" for k in intervals),
-              flush=True)
-    keys = [f"w{w:g}" for w in WEIGHTS] + ["hull"]
+              + ", ".join(f"{k} {'in' if row[f'{k}_covered_90'] else 'OUT'}/{'in' if row[f'{k}_covered_99'] else 'OUT'}"
+                          f" {row[f'{k}_width_90']:.3f}" for k in intervals), flush=True)
+    keys = [f"w{w:g}" for w in WEIGHTS] + ["hull"] + [f"mix{t:g}" for t in TRUSTS]
     effects = sorted({r["effect"] for r in rows})
-    coverage = {k: float(np.mean([r[f"{k}_covered"] for r in rows])) for k in keys}
-    widths = {k: {e: float(np.median([r[f"{k}_width"] for r in rows if r["effect"] == e])) for e in effects}
+    coverage = {f"{level * 100:g}": {k: float(np.mean([r[f"{k}_covered_{level * 100:g}"] for r in rows]))
+                                     for k in keys} for level in LEVELS}
+    widths = {k: {e: float(np.median([r[f"{k}_width_90"] for r in rows if r["effect"] == e])) for e in effects}
               for k in keys}
-    ok = [w for w in WEIGHTS if coverage[f"w{w:g}"] >= MIN_COVERAGE]
-    return {"n_cases": len(rows), "coverage_90": coverage, "median_width": widths,
-            "chosen_weight": max(ok) if ok else None, "min_coverage": MIN_COVERAGE, "cases": rows}
+    ok = [w for w in WEIGHTS if coverage["90"][f"w{w:g}"] >= MIN_COVERAGE]
+    trusted = [t for t in TRUSTS if coverage["90"][f"mix{t:g}"] >= MIN_COVERAGE and coverage["99"][f"mix{t:g}"] == 1.0]
+    return {"n_cases": len(rows), "coverage_90": coverage["90"], "coverage_99": coverage["99"],
+            "median_width": widths, "chosen_weight": max(ok) if ok else None,
+            "chosen_trust": max(trusted) if trusted else None, "min_coverage": MIN_COVERAGE, "cases": rows}

@@ -15,7 +15,7 @@ from .likelihood import log_likelihood
 from .uncertainty import draw_outcomes
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "BF_PRINT_CAP_LOG10", "bayes_factor_text", "trapezoid_weights", "posterior",
-           "widen_to_grid", "credible_interval", "hpd_interval", "goodness_of_fit"]
+           "mixture_log_density", "widen_to_grid", "credible_interval", "hpd_interval", "goodness_of_fit"]
 
 #: Level of the detection test and of the goodness-of-fit test after extension.
 ALPHA = 0.05
@@ -53,6 +53,21 @@ def posterior(phi: np.ndarray, loglik: np.ndarray):
     log_evidence = float(logsumexp(log_post))
     cdf = np.cumsum(np.exp(log_post - log_evidence))
     return log_evidence, cdf
+
+
+def mixture_log_density(phi: np.ndarray, logliks, weights) -> np.ndarray:
+    """Log density on the grid φ of the mixture Σ_k w_k p_k(φ | data) of the posteriors of ``logliks``.
+
+    Each posterior is normalised on the grid (uniform prior, trapezoid rule) before it is
+    weighted, so ``weights`` are the probabilities of the models, not of their likelihoods:
+    a mixture of "the reason model is right" and "it says nothing about φ" keeps the
+    tails of the second whatever the first's sharpness.
+    """
+    weights = np.asarray(weights, float)
+    if weights.ndim != 1 or len(weights) != len(logliks) or np.any(weights < 0) or not np.isclose(weights.sum(), 1):
+        raise ValueError(f"weights: expected {len(logliks)} probabilities that sum to 1, got {weights.tolist()}")
+    terms = [np.log(w) + np.asarray(ll, float) - posterior(phi, ll)[0] for w, ll in zip(weights, logliks) if w > 0]
+    return logsumexp(np.vstack(terms), axis=0)
 
 
 def widen_to_grid(low: float, high: float, grid: np.ndarray) -> tuple[float, float]:
