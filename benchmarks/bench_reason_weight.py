@@ -37,6 +37,19 @@ mass, so its tails are success's while its middle reads the reasons. π of
 the largest of :data:`TRUSTS` whose 90 % coverage is at least :data:`MIN_COVERAGE` *and*
 whose 99 % interval covers every calibration case (30 of 30: at a true 99 % that happens
 three times in four, so the rule leans to the wide side); none, if none does.
+It chose π = 0.9 (90 % coverage 28 of 30) -- but every row, even w = 1, covered 30 of 30
+at 99 %: thirty cases cannot see the 99 % tails. And the known failure above fails at
+π = 0.9 too (99 % interval 20–35 for 36.8 kg; π = 0.5 gives 20–37).
+
+**Third run (same day), its rule written and committed before it ran.** Sixty more
+calibration cases of the kind the test of a random hidden effect draws (n = 300, each
+effect's stronger half of its band; :data:`N_TAIL_CASES`, seeds of their own), beside
+the thirty. The chosen π is the largest of :data:`TRUSTS` whose 90 % interval covers at
+least :data:`MIN_COVERAGE` of all ninety and whose 99 % interval misses at most
+:data:`MAX_MISSES_99` of them (at a true 99 %, one miss or none happens three times in
+four; at a true 97 %, one time in four); none, if none does -- and then the interval
+stays the hull. The known failure is not among the cases; the rule's pick is then run
+on it, and reported either way.
 """
 
 from __future__ import annotations
@@ -45,7 +58,7 @@ import os
 
 import numpy as np
 
-from attainment_lite.discrepancy.cases import draw_case
+from attainment_lite.discrepancy.cases import draw_case, stronger_halves
 from attainment_lite.discrepancy.emulator import load_emulators
 from attainment_lite.discrepancy.evidence import hpd_interval, mixture_log_density
 from attainment_lite.discrepancy.likelihood import marginal_evidence
@@ -69,6 +82,9 @@ CREDIBLE = 0.9
 TRUSTS = (0.25, 0.5, 0.75, 0.9)
 #: The levels each interval is computed at (the diagnosis reports 90 %; its tests read 99 %).
 LEVELS = (0.9, 0.99)
+#: Third run: cases like the test of a random hidden effect (n = 300, stronger halves), and the misses allowed.
+N_TAIL_CASES = 60
+MAX_MISSES_99 = 1
 
 
 def calibration_cases():
@@ -81,6 +97,11 @@ def calibration_cases():
             trials = trust_cases._run(f"reason_weight_n{n}_{i:02d}", sobol_design(n, seed=case.seed),
                                       Twin(case.effects()))
             out.append((case, trust_cases.as_measured(trials)))
+    rng = np.random.default_rng([TRUST_SEED, 24, 300, 99])
+    for i in range(2 if QUICK else N_TAIL_CASES):
+        case = draw_case(rng, n=300, bands=stronger_halves())
+        trials = trust_cases._run(f"reason_weight_tail_{i:02d}", sobol_design(300, seed=case.seed), Twin(case.effects()))
+        out.append((case, trust_cases.as_measured(trials)))
     return out
 
 
@@ -121,7 +142,8 @@ def run() -> dict:
     widths = {k: {e: float(np.median([r[f"{k}_width_90"] for r in rows if r["effect"] == e])) for e in effects}
               for k in keys}
     ok = [w for w in WEIGHTS if coverage["90"][f"w{w:g}"] >= MIN_COVERAGE]
-    trusted = [t for t in TRUSTS if coverage["90"][f"mix{t:g}"] >= MIN_COVERAGE and coverage["99"][f"mix{t:g}"] == 1.0]
-    return {"n_cases": len(rows), "coverage_90": coverage["90"], "coverage_99": coverage["99"],
+    misses_99 = {k: int(sum(not r[f"{k}_covered_99"] for r in rows)) for k in keys}
+    trusted = [t for t in TRUSTS if coverage["90"][f"mix{t:g}"] >= MIN_COVERAGE and misses_99[f"mix{t:g}"] <= MAX_MISSES_99]
+    return {"n_cases": len(rows), "coverage_90": coverage["90"], "coverage_99": coverage["99"], "misses_99": misses_99,
             "median_width": widths, "chosen_weight": max(ok) if ok else None,
             "chosen_trust": max(trusted) if trusted else None, "min_coverage": MIN_COVERAGE, "cases": rows}
