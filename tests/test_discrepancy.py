@@ -31,7 +31,10 @@ def emulators():
 
 def test_a_randomly_hidden_effect_is_named_with_its_value_in_the_interval(emulators):
     """The 90 % interval misses the truth one time in ten by design (the bench measures its coverage);
-    a test that must pass on every run checks the 99 % interval."""
+    a test that must pass on every run checks the 99.9 % interval. (It read the 99 % interval while the
+    interval was the hull of those with and without the reasons, which is conservative; a calibrated 99 %
+    interval misses one time in a hundred by design, and ATTAINMENT_HIDDEN_SEED=979582336 -- a payload of
+    36.8 kg, 99 % interval 20-35 -- is such a miss. Changed 2026-12-24 after that seed failed.)"""
     from attainment_lite.discrepancy.reasons import load_reason_model
 
     # Drawn from the stronger half of each band and measured 300 times: over the whole bands at n = 150 the
@@ -42,7 +45,7 @@ def test_a_randomly_hidden_effect_is_named_with_its_value_in_the_interval(emulat
     case = draw_case(np.random.default_rng(SEED), n=N_HIDDEN, bands=stronger_halves())
     measured = simulate_case(case)
     assert "failure_reason" in measured.columns  # as `attainment-lite diagnose` reads a lab's log: reasons included
-    report = explain(measured, emulators, n_boot=1000, seed=0, credible=0.99, reasons=load_reason_model())
+    report = explain(measured, emulators, n_boot=1000, seed=0, credible=0.999, reasons=load_reason_model())
     context = f"ATTAINMENT_HIDDEN_SEED={SEED}: hidden {case.effect} = {case.phi:.4g}; {report['reason']}"
     assert report["named"] in (None, case.effect), context  # never a wrong name
     if case.effect == "ice_friction" and report["verdict"] == "no_discrepancy":

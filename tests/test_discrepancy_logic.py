@@ -228,3 +228,18 @@ def test_diagnose_reads_a_set_of_one_outcome_and_skips_only_the_gain(emulators, 
         assert data["gain"] is None
     assert json.loads((tmp_path / "slipless.json").read_text())["effect"] == "slip"
     assert "the gain is not measured: every measured trial succeeded" in capsys.readouterr().err
+
+
+def test_a_mixture_of_posteriors_weights_the_models_not_their_likelihoods():
+    from attainment_lite.discrepancy.evidence import hpd_interval, mixture_log_density
+
+    phi = np.linspace(0.0, 10.0, 2001)
+    sharp, broad = -(phi - 3) ** 2 / (2 * 0.1 ** 2), -(phi - 6) ** 2 / (2 * 1.0 ** 2)
+    half = mixture_log_density(phi, [sharp + 50.0, broad], [0.5, 0.5])  # a likelihood's constant changes nothing
+    mass = np.exp(half - half.max())
+    near_sharp = mass[np.abs(phi - 3) < 0.5].sum() / mass.sum()
+    assert near_sharp == pytest.approx(0.5, abs=0.01)
+    assert hpd_interval(phi, mixture_log_density(phi, [sharp, broad], [1.0, 0.0]), 0.9) == \
+        pytest.approx(hpd_interval(phi, sharp, 0.9))
+    with pytest.raises(ValueError, match="weights"):
+        mixture_log_density(phi, [sharp, broad], [0.7, 0.7])

@@ -137,3 +137,37 @@ def test_explain_gives_no_reason_check_without_a_reason_column_and_one_with_it(m
     assert rc["best_effect"] == report["candidates"][0]["effect"]
     assert json.loads(report_json(report))["reason_check"]["p_value"] == rc["p_value"]
     assert "failure reasons (32 failures)" in report_text(report)
+
+
+def test_phi_and_its_interval_read_the_mixture_of_trusting_and_ignoring_the_reasons(model, runs):
+    """φ̂ and its 90 % interval come from REASON_TRUST p_joint + (1 − REASON_TRUST) p_success; the Bayes
+    factor from the joint likelihood; the re-simulation checks search the hull of both intervals."""
+    from attainment_lite.discrepancy import fit_effects, load_emulators
+    from attainment_lite.discrepancy.evidence import hpd_interval, mixture_log_density, posterior
+    from attainment_lite.discrepancy.likelihood import marginal_evidence
+    from attainment_lite.discrepancy.reasons import REASON_TRUST, reason_profiles
+
+    emulators = load_emulators()
+    effect = "control_latency"
+    value = float(emulators.grids_[effect][-2])
+    measured = _run(runs, effect, value).iloc[:150].assign(failure_reason=lambda t: t["failure_reason"].astype(str))
+    row = fit_effects(measured, emulators, reasons=model).set_index("effect").loc[effect]
+    X, y = measured[list(AXES)], measured["success"].to_numpy(bool)
+    marginal = marginal_evidence(y, emulators, emulators.bases(X))
+    phi, success = marginal["profiles"][effect]
+    by_reason = reason_profiles(measured, model, {effect: phi})
+    joint = success + by_reason["profiles"][effect]
+    assert 0 < REASON_TRUST < 1
+    mixed = mixture_log_density(phi, [joint, success], [REASON_TRUST, 1 - REASON_TRUST])
+    assert (row["phi_low"], row["phi_high"]) == pytest.approx(hpd_interval(phi, mixed, 0.9))
+    assert row["phi"] == pytest.approx(phi[np.argmax(mixed)]) and row["phi_low"] <= row["phi"] <= row["phi_high"]
+    assert row["log_bf"] == pytest.approx(posterior(phi, joint)[0] - marginal["l0"] - by_reason["l0"])
+    s_low, s_high = hpd_interval(phi, success, 0.9)
+    j_low, j_high = hpd_interval(phi, joint, 0.9)
+    assert (row["check_low"], row["check_high"]) == pytest.approx(
+        (min(s_low, j_low, row["phi_low"]), max(s_high, j_high, row["phi_high"])))
+    # the mixture's tails are success's: its 99 % interval keeps most of the success-only posterior
+    m_low, m_high = hpd_interval(phi, mixed, 0.99)
+    inside = (phi >= m_low) & (phi <= m_high)
+    density = np.exp(success - success.max()) * np.gradient(phi)
+    assert density[inside].sum() / density.sum() >= 1 - 0.01 / (1 - REASON_TRUST) - 0.005

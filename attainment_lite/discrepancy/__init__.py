@@ -44,12 +44,12 @@ from .held_out import gain
 from .information import cramer_rao_width, fisher_information
 from .pairs import explain_pair, fit_pairs
 from .power import power_curve, trials_needed
-from .reasons import ReasonModel, load_reason_model, reason_check, reason_log_likelihood
+from .reasons import REASON_TRUST, ReasonModel, load_reason_model, reason_check, reason_log_likelihood
 from .replay import replay_test
 from .trust import ExactView, false_alarms, interval_coverage
 
 __all__ = ["EffectEmulators", "load_emulators", "detect", "fit_effects", "explain", "VERDICTS",
            "power_curve", "trials_needed",
            "fit_pairs", "explain_pair", "Extension", "extend", "gain",
-           "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check", "replay_test",
+           "REASON_TRUST", "ReasonModel", "load_reason_model", "reason_log_likelihood", "reason_check", "replay_test",
            "ExactView", "false_alarms", "interval_coverage", "fisher_information", "cramer_rao_width"]

@@ -63,12 +63,13 @@ from ..runs.designs import sobol_design
 from ..space import AXES
 from .detect import detect
 from .emulator import NOMINAL, profile_matrices
-from .evidence import ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, hpd_interval, posterior
+from .evidence import (ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, hpd_interval,
+                       mixture_log_density, posterior)
 from .criticism import predictive_check
 from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
 from .other import other_log_evidence
 from .pairs import best_single_log_bf, explain_pair
-from .reasons import has_reasons, reason_check, reason_codes, reason_profiles
+from .reasons import REASON_TRUST, has_reasons, reason_check, reason_codes, reason_profiles
 from .replay import confirm_by_replay, replay_test, with_replay
 from .times import has_times, time_check
 
@@ -134,22 +135,30 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
         success_loglik = loglik
         if with_reasons:
             loglik = loglik + by_reason["profiles"][effect]
+        log_evidence, cdf = posterior(phi, loglik)
+        estimate = loglik  # the log density φ̂ and its interval read
         if bases is not None:
-            log_evidence, _ = posterior(phi, loglik)
             low, high = hpd_interval(phi, loglik, credible)
+            check_low, check_high = low, high
             if with_reasons:
                 # The reasons' likelihood between emulated runs is a linear blend whose own error is not
-                # counted (a flip that starts between two runs); the interval is the hull of those with
-                # and without the reasons. Set after a hidden control latency of 0.122 s fell outside
-                # the joint 99 % interval (0.11-0.12).
+                # counted: φ's posterior is the mixture "the reason model is right" (the joint posterior)
+                # or "it says nothing about φ" (success alone), with probability REASON_TRUST of the first.
+                estimate = mixture_log_density(phi, [loglik, success_loglik], [REASON_TRUST, 1 - REASON_TRUST])
+                low, high = hpd_interval(phi, estimate, credible)
+                # The re-simulation checks search the hull of the two posteriors' intervals before they
+                # withdraw a name: a calibrated interval misses the truth by design, and a check run inside
+                # a miss would read it as a wrong cause. (The hull was the interval until the seventh
+                # session; it was set after a hidden control latency of 0.122 s fell outside the joint
+                # 99 % interval, 0.11-0.12.)
                 s_low, s_high = hpd_interval(phi, success_loglik, credible)
-                low, high = min(low, s_low), max(high, s_high)
+                check_low, check_high = min(check_low, s_low, low), max(check_high, s_high, high)
         else:
-            log_evidence, cdf = posterior(phi, loglik)
-            low, high = credible_interval(phi, cdf, credible, emulators.grids_[effect])
-        best = int(np.argmax(loglik))
+            low, high = check_low, check_high = credible_interval(phi, cdf, credible, emulators.grids_[effect])
+        best = int(np.argmax(estimate))
         rows.append({
             "effect": effect, "phi": float(phi[best]), "phi_low": low, "phi_high": high,
+            "check_low": check_low, "check_high": check_high,
             "nominal_phi": float(prof["nominal"]), "loglik_gain": float(loglik[best] - l0),
             "log_bf": log_evidence - l0, "cv_gain": _cv_gain(y, P, p0, k_folds, seed),
             "log_bf_trialwise": log_evidence_trialwise - l0_trialwise,
@@ -350,8 +359,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
 
 
 def _interval_phis(best) -> list:
-    """The φ a re-simulation of a name tries, in order: its interval's ends and φ̂."""
-    return sorted({best.phi_low, best.phi, best.phi_high})
+    """The φ a re-simulation of a name tries, in order: the ends of the range its checks search, and φ̂."""
+    return sorted({best.check_low, best.phi, best.check_high})
 
 
 def _replay_name(report: dict, measured, best, **kwargs) -> bool:

@@ -29,7 +29,7 @@ from ..trials_table import FAILURE_REASONS
 from ..validation import check_positive_int, check_probability, check_seed
 from .emulator import NOMINAL
 
-__all__ = ["REASONS", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
+__all__ = ["REASONS", "REASON_TRUST", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
            "reason_profiles", "reason_codes", "reason_check"]
 
 #: The failure reasons, in the order of the model's probability columns ("none" is a success).
@@ -39,6 +39,12 @@ REASONS: tuple[str, ...] = tuple(r for r in FAILURE_REASONS if r != "none")
 _K = 15          # neighbours: about a tenth of a run's failures on one surface
 _STRENGTH = 2.0  # pseudo-trials of the run's overall frequencies added to the k neighbours
 _FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies (none is impossible)
+#: Probability that the reason model is right, in φ's posterior within an effect: the posterior is the mixture
+#: REASON_TRUST p(φ | success, reasons) + (1 − REASON_TRUST) p(φ | success), since the model's own error (a kNN
+#: estimate, blended linearly in φ between runs) is not counted. The largest of 0.25, 0.5, 0.75, 0.9 whose 90 %
+#: interval covered at least 90 % of 30 held-out simulated cases and whose 99 % interval covered all of them, by
+#: a rule written before it ran (``benchmarks/bench_reason_weight.py``, second run, 2026-12-24: 28 of 30 at 90 %).
+REASON_TRUST = 0.9
 
 
 class _RunEstimate:
