@@ -107,8 +107,12 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
     profiles, as :func:`~attainment_lite.discrepancy.detect.detect` takes them). With ``reasons``
     (a :class:`~attainment_lite.discrepancy.reasons.ReasonModel`) and a ``failure_reason`` column,
     the failures' reasons are outcomes too: their log-likelihood along φ is added to ℓ(φ) (and
-    the nominal one to ℓ₀), so φ̂, its interval and the Bayes factors read success and reasons
-    together; ``cv_gain`` and ``log_bf_trialwise`` stay on success alone.
+    the nominal one to ℓ₀), so the Bayes factors read success and reasons together, and φ̂ and
+    its interval the mixture of the posteriors with and without the reasons
+    (:data:`~attainment_lite.discrepancy.reasons.REASON_TRUST`); ``cv_gain`` and
+    ``log_bf_trialwise`` stay on success alone. ``check_low``/``check_high``: the range of φ a
+    re-simulation of the name searches before it withdraws it (the hull of the intervals with
+    and without the reasons, and the mixture's; the interval itself without reasons).
     """
     X = measured[list(AXES)]
     y = measured["success"].to_numpy(bool)
