@@ -152,8 +152,8 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
                 low, high = hpd_interval(phi, estimate, credible)
                 # The re-simulation checks search the hull of the two posteriors' intervals before they
                 # withdraw a name: a calibrated interval misses the truth by design, and a check run inside
-                # a miss would read it as a wrong cause. (The hull was the interval until the seventh
-                # session; it was set after a hidden control latency of 0.122 s fell outside the joint
+                # a miss would read it as a wrong cause. (The hull was the interval until 2026-12-24;
+                # it was set after a hidden control latency of 0.122 s fell outside the joint
                 # 99 % interval, 0.11-0.12.)
                 s_low, s_high = hpd_interval(phi, success_loglik, credible)
                 check_low, check_high = min(check_low, s_low, low), max(check_high, s_high, high)
