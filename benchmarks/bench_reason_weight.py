@@ -23,7 +23,7 @@ is the largest w of :data:`WEIGHTS` whose coverage is at least :data:`MIN_COVERA
 The bench's own judge of the choice is ``bench_discrepancy``'s ``phi_coverage_90`` on
 its 60 naming cases, which this calibration does not read.
 
-**Second run (the seventh session, 2026-12-24): the 99 % interval, and a mixture.** The
+**Second run (later on 2026-12-24): the 99 % interval, and a mixture.** The
 weight was calibrated at 90 % and failed at 99 % (above). A power likelihood scales the
 reasons' information by one factor at every level, but the reasons' error is not a
 scale: the 99 % interval lives in the tails, where a biased reason estimate moves the
@@ -82,11 +82,10 @@ N_CASES = {150: 20, 300: 10}
 WEIGHTS = (0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 #: Coverage the chosen weight must keep on the calibration cases.
 MIN_COVERAGE = 0.9
-CREDIBLE = 0.9
 #: The mixture's probabilities that the reason model is right (second run, written before it).
 TRUSTS = (0.25, 0.5, 0.75, 0.9)
-#: The levels each interval is computed at (the diagnosis reports 90 %; its tests read 99 %).
-LEVELS = (0.9, 0.99)
+#: The levels each interval is computed at, by the tag of their keys (the diagnosis reports 90 %).
+LEVELS = {"90": 0.9, "99": 0.99}
 #: Third run: cases like the test of a random hidden effect (n = 300, stronger halves), and the misses allowed.
 N_TAIL_CASES = 60
 MAX_MISSES_99 = 1
@@ -125,8 +124,7 @@ def run() -> dict:
         phi, success, reason = _profiles(measured, emulators, reasons, case.effect)
         lo, hi = emulators.prior(case.effect)
         row = {"effect": case.effect, "phi": case.phi, "n": case.n}
-        for level in LEVELS:
-            tag = f"{level * 100:g}"
+        for tag, level in LEVELS.items():
             intervals = {f"w{w:g}": hpd_interval(phi, success + w * reason, level) for w in WEIGHTS}
             s, j = intervals["w0"], intervals["w1"]
             intervals["hull"] = (min(s[0], j[0]), max(s[1], j[1]))
@@ -142,8 +140,7 @@ def run() -> dict:
                           f" {row[f'{k}_width_90']:.3f}" for k in intervals), flush=True)
     keys = [f"w{w:g}" for w in WEIGHTS] + ["hull"] + [f"mix{t:g}" for t in TRUSTS]
     effects = sorted({r["effect"] for r in rows})
-    coverage = {f"{level * 100:g}": {k: float(np.mean([r[f"{k}_covered_{level * 100:g}"] for r in rows]))
-                                     for k in keys} for level in LEVELS}
+    coverage = {tag: {k: float(np.mean([r[f"{k}_covered_{tag}"] for r in rows])) for k in keys} for tag in LEVELS}
     widths = {k: {e: float(np.median([r[f"{k}_width_90"] for r in rows if r["effect"] == e])) for e in effects}
               for k in keys}
     ok = [w for w in WEIGHTS if coverage["90"][f"w{w:g}"] >= MIN_COVERAGE]

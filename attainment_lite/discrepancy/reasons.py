@@ -42,8 +42,9 @@ _FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies
 #: Probability that the reason model is right, in φ's posterior within an effect: the posterior is the mixture
 #: REASON_TRUST p(φ | success, reasons) + (1 − REASON_TRUST) p(φ | success), since the model's own error (a kNN
 #: estimate, blended linearly in φ between runs) is not counted. The largest of 0.25, 0.5, 0.75, 0.9 whose 90 %
-#: interval covered at least 90 % of 30 held-out simulated cases and whose 99 % interval covered all of them, by
-#: a rule written before it ran (``benchmarks/bench_reason_weight.py``, second run, 2026-12-24: 28 of 30 at 90 %).
+#: interval covered at least 90 % of 90 held-out simulated cases and whose 99 % interval missed at most one, by a
+#: rule written before it ran (``benchmarks/bench_reason_weight.py``, third run, 2026-12-24: 81 of 90 at 90 %,
+#: no miss at 99 %).
 REASON_TRUST = 0.9
 
 
