@@ -14,10 +14,11 @@ values and at points and seeds it was not fitted on. Measured here, with no simu
   quantiles, by its CDF), the mean log density (nats a success) beside a constant normal's
   (the nominal run's successes' mean and spread);
 - the evidence the times would carry: for each catalogue case the time log-likelihood
-  ratio of the true effect at the true φ over nominal (``true_over_nominal``), and the
+  ratio of the true effect at the true φ over nominal (``true_over_nominal``), the
   largest ratio of a *wrong* effect at its best φ over the true one at the true φ
-  (``wrong_over_true``, φ on a grid of :data:`PHI_STEPS`); for each of the 21 causes off the
-  catalogue, the best effect's ratio over nominal.
+  (``wrong_over_true``), and over the true one at *its* best φ (``wrong_best_over_true_best``:
+  the naming a likelihood of the times alone would do), φ on a grid of :data:`PHI_STEPS`;
+  for each of the 21 causes off the catalogue, the best effect's ratio over nominal.
 
 :data:`TARGETS` were written down (and committed) before the catalogue and off-catalogue
 groups first ran. The nominal figures of the model's shape (k, shrinkage) were seen
@@ -31,7 +32,7 @@ import pandas as pd
 from scipy import stats
 
 from attainment_lite.discrepancy.emulator import NOMINAL
-from attainment_lite.discrepancy.time_model import load_time_model, success_log_times
+from attainment_lite.discrepancy.time_model import load_time_model, success_log_times, time_profiles
 from attainment_lite.runs.datasets import load_dataset
 
 from . import trust_cases
@@ -62,10 +63,11 @@ def _calibration(model, tables, effects_phis) -> dict:
             "log_density": float(dens.mean()), "log_density_constant": float(const.mean())}
 
 
-def _profile(model, X, log_t, effect) -> tuple[np.ndarray, np.ndarray]:
-    grid = model.grids_[effect]
-    phis = np.linspace(grid[0], grid[-1], PHI_STEPS)
-    return phis, np.array([model.log_density(X, log_t, effect, p).sum() for p in phis])
+def _profiles(model, table) -> tuple[float, dict]:
+    """The nominal time log-likelihood, and each effect's (φ grid, profile) over :data:`PHI_STEPS` values."""
+    phis = {e: np.linspace(g[0], g[-1], PHI_STEPS) for e, g in model.grids_.items()}
+    out = time_profiles(table, model, phis)
+    return out["l0"], {e: (phis[e], ll) for e, ll in out["profiles"].items()}
 
 
 def _evidence(model, cases) -> dict:
@@ -74,20 +76,27 @@ def _evidence(model, cases) -> dict:
         X, log_t = success_log_times(table)
         if not len(log_t):
             continue
-        l0 = model.log_density(X, log_t).sum()
+        l0, profiles = _profiles(model, table)
         l_true = model.log_density(X, log_t, case.effect, case.phi).sum()
-        wrong = {e: _profile(model, X, log_t, e)[1].max() for e in model.grids_ if e != case.effect}
-        worst = max(wrong, key=wrong.get)
+        best = {e: float(ll.max()) for e, (_, ll) in profiles.items()}
+        worst = max((e for e in best if e != case.effect), key=best.get)
+        phis, ll = profiles[case.effect]
         rows.append({"effect": case.effect, "phi": float(case.phi), "n_successes": int(len(log_t)),
-                     "true_over_nominal": float(l_true - l0), "wrong_over_true": float(wrong[worst] - l_true),
-                     "wrong_effect": worst})
+                     "true_over_nominal": float(l_true - l0), "wrong_over_true": float(best[worst] - l_true),
+                     "wrong_best_over_true_best": float(best[worst] - best[case.effect]),
+                     "phi_hat_from_times": float(phis[np.argmax(ll)]), "wrong_effect": worst})
     frame = pd.DataFrame(rows)
+    by_effect = frame.groupby("effect")
     return {"cases": rows,
             "true_over_nominal_median": float(frame["true_over_nominal"].median()),
             "true_over_nominal_positive": float((frame["true_over_nominal"] > 0).mean()),
             "wrong_over_true_median": float(frame["wrong_over_true"].median()),
             "wrong_over_true_above_ln20": float((frame["wrong_over_true"] > np.log(20)).mean()),
-            "by_effect_true_over_nominal_median": frame.groupby("effect")["true_over_nominal"].median().to_dict()}
+            # the naming a likelihood of the times alone would do: each effect at its own best φ
+            "true_best_is_top": float((frame["wrong_best_over_true_best"] < 0).mean()),
+            "wrong_best_over_true_best_above_ln20": float((frame["wrong_best_over_true_best"] > np.log(20)).mean()),
+            "by_effect_true_over_nominal_median": by_effect["true_over_nominal"].median().to_dict(),
+            "by_effect_wrong_best_over_true_best_median": by_effect["wrong_best_over_true_best"].median().to_dict()}
 
 
 def _off_catalogue(model) -> dict:
@@ -96,8 +105,7 @@ def _off_catalogue(model) -> dict:
         X, log_t = success_log_times(table)
         if not len(log_t):
             continue
-        l0 = model.log_density(X, log_t).sum()
-        best = {e: _profile(model, X, log_t, e) for e in model.grids_}
+        l0, best = _profiles(model, table)
         effect = max(best, key=lambda e: best[e][1].max())
         phis, ll = best[effect]
         rows.append({"cause": cause, "n_successes": int(len(log_t)), "best_effect": effect,
@@ -114,7 +122,7 @@ def run() -> dict:
     out = {"targets": TARGETS}
     for name, tables, at in (("nominal_sweeps", [sweeps], [(NOMINAL, None)]),
                              ("nominal_pool", [pool], [(NOMINAL, None)]),
-                             ("catalogue", [t for _, t in catalogue], [(c.effect, c.value) for c, _ in catalogue])):
+                             ("catalogue", [t for _, t in catalogue], [(c.effect, c.phi) for c, _ in catalogue])):
         for key, value in _calibration(model, tables, at).items():
             out[f"{key}_{name}"] = value
     out["log_density_gain_over_constant"] = out["log_density_nominal_pool"] - out["log_density_constant_nominal_pool"]

@@ -34,7 +34,7 @@ from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES, unit_scaled
 from .emulator import NOMINAL
 
-__all__ = ["TimeModel", "load_time_model", "success_log_times", "time_log_likelihood", "time_separation"]
+__all__ = ["TimeModel", "load_time_model", "success_log_times", "time_log_likelihood", "time_profiles", "time_separation"]
 
 # k and the shrinkage were chosen on the nominal run by the held-out log density of the 1304 successes
 # of the committed nominal sweeps (sweep2000 + sweep400; k of 3-30; 2026-12-24): k of 5-12 gave
@@ -229,6 +229,20 @@ def time_log_likelihood(measured: pd.DataFrame, model: TimeModel, effect: str = 
     """Σ over the measured successes of log p(log time | success, x, effect, φ); failures contribute nothing."""
     X, log_t = success_log_times(measured)
     return float(model.log_density(X, log_t, effect, phi).sum()) if len(log_t) else 0.0
+
+
+def time_profiles(measured: pd.DataFrame, model: TimeModel, phis_by_effect) -> dict:
+    """The successes' time log-likelihood along each effect's φ grid (as :func:`~attainment_lite.discrepancy.reasons.reason_profiles`).
+
+    Returns ``{"l0": the nominal simulator's, "profiles": {effect: ℓ_t(φ_j) as an array}}`` for
+    ``phis_by_effect`` ``{effect: φ grid}``; failures contribute nothing.
+    """
+    X, log_t = success_log_times(measured)
+    if not len(log_t):
+        return {"l0": 0.0, "profiles": {e: np.zeros(len(p)) for e, p in phis_by_effect.items()}}
+    return {"l0": float(model.log_density(X, log_t).sum()),
+            "profiles": {e: np.array([model.log_density(X, log_t, e, float(p)).sum() for p in phis])
+                         for e, phis in phis_by_effect.items()}}
 
 
 def _kl_normal(m1, v1, m2, v2):
