@@ -270,6 +270,7 @@ def _next_trials(args) -> int:
     else:
         from .discrepancy.emulator import load_emulators
         from .discrepancy.reasons import has_reasons, load_reason_model
+        from .discrepancy.time_model import load_time_model
 
         measured = load_measured(args.measured, min_trials=1, both_outcomes=False)
         emulators = load_emulators()
@@ -277,7 +278,7 @@ def _next_trials(args) -> int:
         print(f"choosing {k} trials among {args.pool} candidates ...", file=sys.stderr)
         table = next_trials(measured, emulators, k, constraints=constraints, reasons=reasons, seed=seed,
                             pool_n=check_positive_int(args.pool, "--pool"), progress=True,
-                            confirm=_parse_confirm(args.confirm, emulators))
+                            confirm=_parse_confirm(args.confirm, emulators), times=load_time_model())
         probs = ", ".join(f"{c} {p:.2f}" for c, p in sorted(table.attrs["cause_probabilities"].items(),
                                                             key=lambda kv: -kv[1]))
         print(f"after {len(measured)} measured trials, P(cause): {probs}")

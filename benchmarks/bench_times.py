@@ -23,6 +23,15 @@ values and at points and seeds it was not fitted on. Measured here, with no simu
 :data:`TARGETS` were written down (and committed) before the catalogue and off-catalogue
 groups first ran. The nominal figures of the model's shape (k, shrinkage) were seen
 before, on ``nominal_sweeps``, when k was chosen (0.94 at k = 8).
+
+First run (2026-12-24, c12262c): 90 % coverage 0.942 on the sweeps, 0.945 on the fresh pool
+(target met), 0.953 on the catalogue cases at their true φ (target missed by 0.003: a little
+conservative); 1.25 nats a success over the constant normal. The evidence: the true effect at the
+true φ over nominal, median 58 nats (torque limit 195, payload 84, angle bias 61; the ice's friction
+−9.8 and the latency −6.7, below nominal at the truth); each effect at its best φ, a wrong one ahead
+of the true one in 21 of 60 cases, by more than ln 20 in 6. Off the catalogue, the slower motor's
+times favour a torque limit of 20 N·m by 160-170 nats, and the other six causes' favour some effect
+by 1-14 nats (ice friction at its range's end in most). So the times do not go into the likelihood.
 """
 
 from __future__ import annotations

@@ -230,3 +230,26 @@ def test_where_success_cannot_separate_two_causes_the_reasons_can_and_the_words_
     words = _separating_measurement(posterior, O, [0], True, seed=SEED)
     assert "leading causes are a (0.45) and b (0.45)" in words
     assert "success alone hardly separates them, the failures' reasons do" in words
+
+
+def test_the_words_say_what_the_successes_times_would_add_between_the_leading_causes():
+    from attainment_lite.discrepancy.design import _separating_measurement
+    from attainment_lite.discrepancy.time_model import load_time_model
+    from attainment_lite.runs.datasets import load_dataset
+
+    times = load_time_model()
+    runs = load_dataset("emulators")
+    pool = runs[(runs["effect"] == "nominal") & runs["success"]].head(4)[list(AXES)].reset_index(drop=True)
+    # nominal and a low torque limit succeed alike at the points and fail alike: only the times tell them apart
+    O = np.tile(np.array([0.8, 0.1, 0.1]), (3, 4, 1))
+    posterior = CausePosterior(["nominal", "torque_limit", "other"], np.array([np.nan, 20.0, np.nan]),
+                               np.log([0.45, 0.45, 0.1]))
+    words = _separating_measurement(posterior, O, [0, 1, 2, 3], True, seed=SEED, pool=pool, times=times)
+    assert "this batch's outcomes give 0.000 nats and its successes' times about" in words
+    assert "the times separate them more than the outcomes do" in words
+    assert "not weighed here" in _separating_measurement(posterior, O, [0, 1], True, seed=SEED)
+    # "other" is a change of success with no law of times
+    posterior = CausePosterior(["nominal", "torque_limit", "other"], np.array([np.nan, 20.0, np.nan]),
+                               np.log([0.45, 0.1, 0.45]))
+    assert "cannot speak to 'other'" in _separating_measurement(posterior, O, [0], True, seed=SEED, pool=pool,
+                                                                  times=times)

@@ -49,6 +49,7 @@ from .explain import OTHER, explain
 from .likelihood import has_error_model
 from .other import AMPLITUDES, other_log_evidence
 from .reasons import has_reasons, reason_profiles
+from .time_model import time_separation
 from .uncertainty import ErrorBasis, marginal_log_likelihood, predictive
 
 __all__ = ["LabConstraints", "CausePosterior", "cause_posterior", "candidate_pool", "outcome_probabilities",
@@ -315,7 +316,7 @@ def _likely_successes(O, posterior: CausePosterior, confirm, k: int) -> np.ndarr
 
 def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constraints: LabConstraints = LabConstraints(),
                 reasons=None, seed: int = 0, pool_n: int = POOL_N, progress: bool = False,
-                confirm: tuple[str, float] | None = None) -> pd.DataFrame:
+                confirm: tuple[str, float] | None = None, times=None) -> pd.DataFrame:
     """The next ``k`` trials that tell the causes apart best, as a table a lab can run.
 
     Columns: the point x (:data:`~attainment_lite.space.AXES`), ``setup`` (the ice state and
@@ -323,8 +324,9 @@ def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constra
     (what the trial adds to the batch's information about the cause, nats, in the order
     chosen). ``attrs`` holds ``information`` (the batch's, nats), ``information_success_only``
     (the same batch were the failures' reasons not recorded), ``cause_probabilities`` (before
-    the batch), ``separating`` (which measurement would separate the two leading causes) and
-    ``confirming`` (``confirm``, below).
+    the batch), ``separating`` (which measurement would separate the two leading causes: with
+    ``times``, a :class:`~attainment_lite.discrepancy.time_model.TimeModel`, what the successes'
+    times would add too; they do not choose the batch) and ``confirming`` (``confirm``, below).
     With nothing measured (``measured`` None or empty) the trials are chosen for the prior;
     a first batch of :data:`START_N` space-filling trials is the usual start (:func:`start_trials`).
 
@@ -357,7 +359,8 @@ def next_trials(measured: pd.DataFrame | None, emulators, k: int = 4, *, constra
         information_success_only=float(batch_information(success_only, posterior, chosen[:-1], seed=seed)[chosen[-1]])
         if reasons is not None else float(sum(gains)),
         cause_probabilities=posterior.cause_probabilities().to_dict(), confirming=confirm,
-        separating=_separating_measurement(posterior, O, chosen, reasons is not None, seed=seed))
+        separating=_separating_measurement(posterior, O, chosen, reasons is not None, seed=seed, pool=pool,
+                                           times=times))
     return table
 
 
@@ -381,8 +384,48 @@ def pair_information(O: np.ndarray, posterior: CausePosterior, chosen: list[int]
             "success_only": float(batch_information(_success_only(O), sub, rest, seed=seed)[last])}
 
 
-def _separating_measurement(posterior: CausePosterior, O, chosen, with_reasons: bool, seed: int = 0) -> str:
-    """Which measurement would tell the two leading causes apart, in words, from what the batch tells between them."""
+def _leading_law(posterior: CausePosterior, cause: str, times) -> tuple | None:
+    """(effect, φ) of the cause's likeliest hypothesis, for the time model; None for "other" (δ says nothing of times)."""
+    if cause == OTHER:
+        return None
+    if cause == NOMINAL:
+        return (NOMINAL, None)
+    rows = np.flatnonzero(np.array(posterior.causes) == cause)
+    phi = float(posterior.phis[rows[np.argmax(posterior.log_weights[rows])]])
+    grid = times.grids_[cause]
+    return (cause, float(np.clip(phi, grid[0], grid[-1])))
+
+
+def _time_words(posterior: CausePosterior, O, chosen, a: str, b: str, pool: pd.DataFrame, times) -> str:
+    """What the successes' times at the batch would add between the leading causes ``a`` and ``b``, in words.
+
+    Both figures are expected log Bayes factors between the two (each at its likeliest φ, averaged
+    over which is true: ½ [KL(a ‖ b) + KL(b ‖ a)]): the outcomes' from ``O``, the times' from
+    :func:`~attainment_lite.discrepancy.time_model.time_separation`.
+    """
+    laws = {c: _leading_law(posterior, c, times) for c in (a, b)}
+    if None in laws.values():
+        return "; the trial times cannot speak to 'other' (its δ changes success, not times)"
+    causes = np.array(posterior.causes)
+    rows = {c: np.flatnonzero(causes == c) for c in (a, b)}
+    law = {c: O[r[np.argmax(posterior.log_weights[r])]][chosen] for c, r in rows.items()}   # (points, outcomes)
+    outcomes = float(0.5 * np.sum((law[a] - law[b]) * np.log(law[a] / law[b])))
+    nats = float(time_separation(pool.iloc[chosen], times, laws[a], laws[b], law[a][:, 0], law[b][:, 0]).sum())
+    words = (f"; as an expected log Bayes factor between them at each one's likeliest φ, this batch's outcomes "
+             f"give {outcomes:.3f} nats and its successes' times about {nats:.3f} more (the time model's estimate; "
+             f"the diagnosis weighs the times only in its re-simulation check)")
+    if nats > outcomes:
+        words += ": the times separate them more than the outcomes do, so log each success's time"
+    return words
+
+
+def _separating_measurement(posterior: CausePosterior, O, chosen, with_reasons: bool, seed: int = 0,
+                            pool: pd.DataFrame | None = None, times=None) -> str:
+    """Which measurement would tell the two leading causes apart, in words, from what the batch tells between them.
+
+    With a time model (:class:`~attainment_lite.discrepancy.time_model.TimeModel`) and the pool the
+    batch ``chosen`` indexes, the words say what the successes' times would add between them too.
+    """
     probs = posterior.cause_probabilities().sort_values(ascending=False)
     a, b = probs.index[:2]
     words = f"the leading causes are {a} ({probs[a]:.2f}) and {b} ({probs[b]:.2f})"
@@ -399,7 +442,9 @@ def _separating_measurement(posterior: CausePosterior, O, chosen, with_reasons: 
     if "angle_bias" in (a, b):
         words += ("; a camera reading of the ramp's angle (the mapping chapter's predictor) tells an angle bias "
                   "apart from the others directly")
-    return words + "; the trial time is logged but not modelled"
+    if times is None or pool is None:
+        return words + "; the trial times are not weighed here (no time model given)"
+    return words + _time_words(posterior, O if with_reasons else _success_only(O), chosen, a, b, pool, times)
 
 
 def start_trials(k: int = START_N, *, constraints: LabConstraints = LabConstraints(), seed: int = 0) -> pd.DataFrame:

@@ -22,6 +22,16 @@ densities are mixed linearly in φ (as the reason model mixes its probabilities)
 nominal value of φ is the nominal run. Fitted once per process (:func:`load_time_model`),
 keyed by the data file's SHA-256. ``benchmarks/bench_times.py`` checks it on held-out
 trials.
+
+What it is used for, and why not more (``bench_times``, 2026-12-24): one time at a time it is
+calibrated -- its 90 % interval held 0.945 of 1574 fresh nominal successes and 0.953 of 5964
+successes of 60 hidden catalogue effects at their true φ, mostly between grid values -- but summed
+over a case's successes its errors do not cancel (they are shared between nearby points, and each
+run's estimate has its own): with each effect at its best φ, the times alone favoured a wrong
+effect by more than ln 20 in 6 of those 60 cases, and read the ice's friction at 0.1-0.4 for true
+values of 0.05-0.09 (in 6 of 14 at the end of its range). So the diagnosis does not weigh the times in its likelihood; they withdraw a name
+by exact re-simulation (:mod:`~attainment_lite.discrepancy.times`), and this model says, in the
+design's words, what a batch's times would add (:func:`time_separation`).
 """
 
 from __future__ import annotations
