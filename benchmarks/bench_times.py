@@ -24,7 +24,7 @@ values and at points and seeds it was not fitted on. Measured here, with no simu
 groups first ran. The nominal figures of the model's shape (k, shrinkage) were seen
 before, on ``nominal_sweeps``, when k was chosen (0.94 at k = 8).
 
-First run (2026-12-24, c12262c): 90 % coverage 0.942 on the sweeps, 0.945 on the fresh pool
+First run (2026-12-24; the same figures on 8969de5): 90 % coverage 0.942 on the sweeps, 0.945 on the fresh pool
 (target met), 0.953 on the catalogue cases at their true φ (target missed by 0.003: a little
 conservative); 1.25 nats a success over the constant normal. The evidence: the true effect at the
 true φ over nominal, median 58 nats (torque limit 195, payload 84, angle bias 61; the ice's friction
