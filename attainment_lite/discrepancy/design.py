@@ -384,14 +384,19 @@ def pair_information(O: np.ndarray, posterior: CausePosterior, chosen: list[int]
             "success_only": float(batch_information(_success_only(O), sub, rest, seed=seed)[last])}
 
 
+def _likeliest(posterior: CausePosterior, cause: str) -> int:
+    """The index of the cause's likeliest hypothesis."""
+    rows = np.flatnonzero(np.array(posterior.causes) == cause)
+    return int(rows[np.argmax(posterior.log_weights[rows])])
+
+
 def _leading_law(posterior: CausePosterior, cause: str, times) -> tuple | None:
     """(effect, φ) of the cause's likeliest hypothesis, for the time model; None for "other" (δ says nothing of times)."""
     if cause == OTHER:
         return None
     if cause == NOMINAL:
         return (NOMINAL, None)
-    rows = np.flatnonzero(np.array(posterior.causes) == cause)
-    phi = float(posterior.phis[rows[np.argmax(posterior.log_weights[rows])]])
+    phi = float(posterior.phis[_likeliest(posterior, cause)])
     grid = times.grids_[cause]
     return (cause, float(np.clip(phi, grid[0], grid[-1])))
 
@@ -406,9 +411,7 @@ def _time_words(posterior: CausePosterior, O, chosen, a: str, b: str, pool: pd.D
     laws = {c: _leading_law(posterior, c, times) for c in (a, b)}
     if None in laws.values():
         return "; the trial times cannot speak to 'other' (its δ changes success, not times)"
-    causes = np.array(posterior.causes)
-    rows = {c: np.flatnonzero(causes == c) for c in (a, b)}
-    law = {c: O[r[np.argmax(posterior.log_weights[r])]][chosen] for c, r in rows.items()}   # (points, outcomes)
+    law = {c: O[_likeliest(posterior, c)][chosen] for c in (a, b)}   # (points, outcomes)
     outcomes = float(0.5 * np.sum((law[a] - law[b]) * np.log(law[a] / law[b])))
     nats = float(time_separation(pool.iloc[chosen], times, laws[a], laws[b], law[a][:, 0], law[b][:, 0]).sum())
     words = (f"; as an expected log Bayes factor between them at each one's likeliest φ, this batch's outcomes "

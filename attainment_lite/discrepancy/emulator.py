@@ -41,7 +41,7 @@ from ..space import AXES
 from ..validation import check_positive_int
 from .uncertainty import ErrorBasis, blend, error_basis, marginal_log_likelihood
 
-__all__ = ["NOMINAL", "EffectEmulators", "load_emulators", "emulators_cache_path", "profile_matrices", "ERROR_SCALES",
+__all__ = ["NOMINAL", "grid_bracket", "EffectEmulators", "load_emulators", "emulators_cache_path", "profile_matrices", "ERROR_SCALES",
            "CALIBRATION_DATASETS"]
 
 #: Label of the nominal simulator's run in the emulators data set.
@@ -62,6 +62,17 @@ def _fit_run(X: pd.DataFrame, y: pd.Series, seed: int, kernel_of=None):
     """One run's performance model (a joblib task)."""
     return PerformanceModel(seed=seed, kernel_of=kernel_of).fit(X, y)
 
+
+
+def grid_bracket(grid: np.ndarray, phis) -> tuple[np.ndarray, np.ndarray]:
+    """For each φ, the index j of the grid interval [grid[j], grid[j + 1]] that holds it and its weight w in it.
+
+    The one definition of "linear in φ between neighbouring emulated values": a quantity at φ is
+    (1 − w) × its value at grid[j] + w × its value at grid[j + 1] (the last interval holds the top end).
+    """
+    phis = np.asarray(phis, dtype=float)
+    j = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
+    return j, (phis - grid[j]) / (grid[j + 1] - grid[j])
 
 class EffectEmulators:
     """p̂(x | effect, φ), fitted once from the emulator runs.
@@ -164,8 +175,7 @@ class EffectEmulators:
         phis = np.asarray(phis, dtype=float)
         grid = self.grids_[effect]
         self._check_range(effect, phis)
-        k = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
-        w = (phis - grid[k]) / (grid[k + 1] - grid[k])
+        k, w = grid_bracket(grid, phis)
 
         def key(value):
             return (NOMINAL, None) if value == self.nominal_values_[effect] else (effect, float(value))
@@ -257,8 +267,8 @@ class EffectEmulators:
         self._check_range(effect, phis)
         probit = np.vstack([special.ndtri(np.clip(self._model(effect, g).predict_success(X), _P_FLOOR,
                                                   1 - _P_FLOOR)) for g in grid])
-        k = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
-        w = ((phis - grid[k]) / (grid[k + 1] - grid[k]))[:, None]
+        k, w = grid_bracket(grid, phis)
+        w = w[:, None]
         return special.ndtr((1 - w) * probit[k] + w * probit[k + 1])
 
 

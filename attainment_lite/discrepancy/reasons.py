@@ -27,7 +27,7 @@ from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES, unit_scaled
 from ..trials_table import FAILURE_REASONS
 from ..validation import check_positive_int, check_probability, check_seed
-from .emulator import NOMINAL
+from .emulator import NOMINAL, grid_bracket
 
 __all__ = ["REASONS", "REASON_TRUST", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
            "reason_profiles", "reason_codes", "reason_check"]
@@ -137,8 +137,8 @@ class ReasonModel:
         grid = self.grids_[effect]
         if phi is None or not np.isfinite(phi) or not grid[0] <= phi <= grid[-1]:
             raise ValueError(f"{effect}: φ must lie in the runs' range [{grid[0]:g}, {grid[-1]:g}]; got {phi!r}")
-        j = int(np.clip(np.searchsorted(grid, phi, side="right") - 1, 0, len(grid) - 2))
-        w = (phi - grid[j]) / (grid[j + 1] - grid[j])
+        j, w = grid_bracket(grid, phi)
+        j, w = int(j), float(w)
         low = self._run(effect, float(grid[j])).proba(Xs)
         return low if w == 0 else (1 - w) * low + w * self._run(effect, float(grid[j + 1])).proba(Xs)
 
@@ -156,8 +156,8 @@ class ReasonModel:
                              f"got {phis.min():g} to {phis.max():g}")
         Xs = unit_scaled(X)
         at_grid = np.stack([self._run(effect, float(v)).proba(Xs) for v in grid])
-        j = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
-        w = ((phis - grid[j]) / (grid[j + 1] - grid[j]))[:, None, None]
+        j, w = grid_bracket(grid, phis)
+        w = w[:, None, None]
         return (1 - w) * at_grid[j] + w * at_grid[j + 1]
 
 

@@ -42,7 +42,7 @@ import pandas as pd
 from ..runs.datasets import fit_once
 from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES, unit_scaled
-from .emulator import NOMINAL
+from .emulator import NOMINAL, grid_bracket
 
 __all__ = ["TimeModel", "load_time_model", "success_log_times", "time_log_likelihood", "time_profiles", "time_separation"]
 
@@ -69,8 +69,8 @@ class _RunTimes:
         self.k, self.shrink, self.log_t = min(k, len(log_t) - 1), float(shrink), log_t
         self.nn = NearestNeighbors(n_neighbors=self.k + 1).fit(X)
         self.own = self.nn.kneighbors(X, return_distance=False)[:, 1:]   # each success's neighbours, itself left out
-        own = self.own
-        self.residual2 = (log_t - log_t[own].mean(axis=1)) ** 2
+        self.residual = log_t - log_t[self.own].mean(axis=1)              # leave-one-out
+        self.residual2 = self.residual ** 2
         self.pooled = float(self.residual2.mean())
 
     def moments(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +85,7 @@ class _RunTimes:
 
     def standardised_residuals(self) -> np.ndarray:
         """Each training success's leave-one-out residual over its own leave-one-out s: samples of z."""
-        return (self.log_t - self.log_t[self.own].mean(axis=1)) / np.sqrt(self._variance(self.own))
+        return self.residual / np.sqrt(self._variance(self.own))
 
 
 class _Shape:
@@ -109,6 +109,15 @@ class _Shape:
     def cdf(self, z):
         return (1 - self.robust) * np.interp(z, _Z_GRID, self._cdf, left=0.0, right=1.0) + self.robust * self._t.cdf(z)
 
+
+
+def _points(X: pd.DataFrame, log_t) -> tuple[np.ndarray, np.ndarray]:
+    """The points scaled and their log times, as many of each."""
+    log_t = np.asarray(log_t, float)
+    Xs = unit_scaled(X)
+    if len(log_t) != len(Xs):
+        raise ValueError(f"log_t has {len(log_t)} values for {len(Xs)} points")
+    return Xs, log_t
 
 class TimeModel:
     """p(log time | success, x, effect, φ), fitted once from the emulator runs.
@@ -174,17 +183,14 @@ class TimeModel:
         grid = self.grids_[effect]
         if phi is None or not np.isfinite(phi) or not grid[0] <= phi <= grid[-1]:
             raise ValueError(f"{effect}: φ must lie in the runs' range [{grid[0]:g}, {grid[-1]:g}]; got {phi!r}")
-        j = int(np.clip(np.searchsorted(grid, phi, side="right") - 1, 0, len(grid) - 2))
-        w = float((phi - grid[j]) / (grid[j + 1] - grid[j]))
+        j, w = grid_bracket(grid, phi)
+        j, w = int(j), float(w)
         parts = [(1 - w, self._run(effect, float(grid[j]))), (w, self._run(effect, float(grid[j + 1])))]
         return [(a, r) for a, r in parts if a > 0]
 
     def log_density(self, X: pd.DataFrame, log_t, effect: str = NOMINAL, phi: float | None = None) -> np.ndarray:
         """log p(log time_i | success, x_i, effect, φ) for each row (``effect="nominal"`` needs no φ)."""
-        log_t = np.asarray(log_t, float)
-        Xs = unit_scaled(X)
-        if len(log_t) != len(Xs):
-            raise ValueError(f"log_t has {len(log_t)} values for {len(Xs)} points")
+        Xs, log_t = _points(X, log_t)
         parts = []
         for a, run in self._blend(effect, phi):
             mu, var = run.moments(Xs)
@@ -194,10 +200,7 @@ class TimeModel:
 
     def cdf(self, X: pd.DataFrame, log_t, effect: str = NOMINAL, phi: float | None = None) -> np.ndarray:
         """P(log time ≤ log_t_i | success, x_i, effect, φ) for each row: where each observed time falls in its law."""
-        log_t = np.asarray(log_t, float)
-        Xs = unit_scaled(X)
-        if len(log_t) != len(Xs):
-            raise ValueError(f"log_t has {len(log_t)} values for {len(Xs)} points")
+        Xs, log_t = _points(X, log_t)
         return sum(a * self.shape_.cdf((log_t - mu) / np.sqrt(var)) for a, run in self._blend(effect, phi)
                    for mu, var in [run.moments(Xs)])
 
