@@ -13,7 +13,11 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   the catalogue; a lab's clustered design; the time of a diagnosis at 150 and 1000
   trials, and of a cold ``attainment-lite diagnose`` in a new process; the narrowest
   calibrated interval the naming cases' points allow (the Cramér–Rao width), beside the
-  width target.
+  width target;
+- any amount of data (part ``sizes``, its targets written before its first run,
+  2026-12-24): false alarms on 30, 60, 1000 and 2000 fresh nominal trials; hidden
+  catalogue effects at n = 40 and 1000 and the seven off-catalogue causes at n = 600, all
+  on random points.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
@@ -58,6 +62,11 @@ TARGETS = {
     "off_catalogue_wrong_name_rate": "<= 0.2",
     "lab_wrong_name_rate": "<= 0.05", "lab_false_alarm_rate": "<= 0.1",
     "diagnose_s": "<= 60", "diagnose_cold_s": "<= 5",
+    # the "any amount of data" part (_sizes), written 2026-12-24 before its first run
+    "false_alarm_rate_n30": "<= 0.05", "false_alarm_rate_n60": "<= 0.05",
+    "false_alarm_rate_n1000": "<= 0.05", "false_alarm_rate_n2000": "<= 0.05",
+    "wrong_name_rate_n40": "<= 0.05", "wrong_name_rate_n1000": "<= 0.05", "name_accuracy_n1000": ">= 0.9",
+    "off_catalogue_wrong_name_rate_n600": "<= 0.2",
 }
 #: Each effect's median 90 % interval width as a fraction of its prior's range before #24
 #: (grid-cell intervals): measured by this bench's naming part on the pre-#24 code (c709b1b),
@@ -212,6 +221,35 @@ def _lab(emulators) -> dict:
             "lab_confusion": dict(sorted(Counter(f"{b or 'nominal'} -> {a}" for a, b in hidden + nominal).items()))}
 
 
+def _sizes(emulators) -> dict:
+    """Any amount of data: false alarms on 30 to 2000 fresh nominal trials, names at n = 40 and 1000 and off the catalogue at 600.
+
+    Every set is random points (a log, not a design). The few-trial sets ask whether a small
+    lab set raises alarms it cannot support; the large ones whether the emulators' own error,
+    counted in the evidence, stays counted when it is summed over a thousand trials and more.
+    """
+    out = {}
+    for n, group in trust_cases.size_false_alarm_sets(trust_cases.nominal_pool()).items():
+        group = group[:2] if QUICK else group
+        verdicts = [verdict_label(_diagnose(s, emulators)) for s in group]
+        out.update(_rate(sum(v != "no_discrepancy" for v in verdicts), len(group), f"false_alarm_rate_n{n}"))
+        out[f"false_alarm_verdicts_n{n}"] = dict(sorted(Counter(verdicts).items()))
+    by_n = defaultdict(list)
+    for case, measured in trust_cases.size_catalogue_cases()[: 4 if QUICK else None]:
+        by_n[case.n].append((verdict_label(_diagnose(measured, emulators)), case.effect))
+    for n, named in sorted(by_n.items()):
+        out[f"name_accuracy_n{n}"] = sum(a == b for a, b in named) / len(named)
+        out[f"wrong_name_rate_n{n}"] = sum(_is_wrong(a, b) for a, b in named) / len(named)
+        out[f"confusion_n{n}"] = dict(sorted(Counter(f"{b} -> {a}" for a, b in named).items()))
+    off = defaultdict(list)
+    for cause, n, measured in trust_cases.size_off_catalogue_cases()[: 2 if QUICK else None]:
+        off[n].append((cause, verdict_label(_diagnose(measured, emulators))))
+    for n, rows in sorted(off.items()):
+        out[f"off_catalogue_wrong_name_rate_n{n}"] = sum(v not in SAFE for _, v in rows) / len(rows)
+        out[f"off_catalogue_n{n}"] = dict(sorted(Counter(f"{c} -> {v}" for c, v in rows).items()))
+    return out
+
+
 def _timing(emulators) -> dict:
     pool = trust_cases.nominal_pool()
     t = time.perf_counter()
@@ -259,7 +297,7 @@ def _information(emulators) -> dict:
 
 #: The parts, in order; ``ATTAINMENT_BENCH_PARTS=false_alarms,naming`` runs some of them.
 PARTS = {"first": _first_part, "false_alarms": _false_alarms, "naming": _naming_and_coverage,
-         "off_catalogue": _off_catalogue, "lab": _lab, "timing": _timing, "information": _information}
+         "off_catalogue": _off_catalogue, "lab": _lab, "sizes": _sizes, "timing": _timing, "information": _information}
 
 
 def run() -> dict:

@@ -17,6 +17,10 @@ each), so that a change of the diagnosis is re-judged on the same trials.
 - **A lab's design**: :data:`LAB_AXES` -- five ramp settings, three gain settings, with
   and without ice, two trials each (60 trials) -- for 10 hidden catalogue cases and 10
   nominal ones.
+- **Any amount of data** (added 2026-12-24, with its targets, before its first run): fresh
+  nominal sets of :data:`SIZE_FALSE_ALARM_SETS` (few trials, and many: cut from new random
+  splits of the same pool), and hidden catalogue and off-catalogue cases at the sizes of
+  :data:`SIZE_CASES`, on *random* points (a log, not a design), seeds of their own.
 """
 
 from __future__ import annotations
@@ -57,6 +61,10 @@ N_OFF_CATALOGUE_EACH = 3
 LAB_AXES = {"ice": 2, "angle_deg": [5.0, 10.0, 15.0, 20.0, 25.0], "kp": [0.3, 0.8, 1.5]}
 LAB_FIXED = {"ki": 1e-5, "kd": 0.0}
 LAB_REPEATS = 2
+#: Fresh nominal sets per n for the "any amount of data" part (the pool holds 12 000 trials).
+SIZE_FALSE_ALARM_SETS = {30: 40, 60: 40, 1000: 12, 2000: 6}
+#: Hidden cases per n on random points: catalogue effects (detectable bands) and off-catalogue causes.
+SIZE_CASES = {"catalogue": {40: 20, 1000: 10}, "off_catalogue": {600: 1}}
 
 
 def as_measured(trials: pd.DataFrame) -> pd.DataFrame:
@@ -86,6 +94,41 @@ def false_alarm_sets(pool: pd.DataFrame) -> dict[int, list[pd.DataFrame]]:
             order = np.random.default_rng([TRUST_SEED, n, s]).permutation(len(pool))
             sets += [pool.iloc[order[i * n:(i + 1) * n]].reset_index(drop=True) for i in range(per_split)]
         out[n] = sets
+    return out
+
+
+def size_false_alarm_sets(pool: pd.DataFrame) -> dict[int, list[pd.DataFrame]]:
+    """Disjoint random sets of the pool for each n of :data:`SIZE_FALSE_ALARM_SETS` (one new split per n)."""
+    out = {}
+    for n, k in SIZE_FALSE_ALARM_SETS.items():
+        if n * k > len(pool):
+            raise ValueError(f"SIZE_FALSE_ALARM_SETS[{n}]: {k} disjoint sets need {n * k} trials, the pool has {len(pool)}")
+        order = np.random.default_rng([TRUST_SEED, 99, n]).permutation(len(pool))
+        out[n] = [pool.iloc[order[i * n:(i + 1) * n]].reset_index(drop=True) for i in range(k)]
+    return out
+
+
+def size_catalogue_cases() -> list[tuple[HiddenCase, pd.DataFrame]]:
+    """Hidden catalogue effects at each n of :data:`SIZE_CASES` ``["catalogue"]``, each on its own random points."""
+    out = []
+    for n, k in SIZE_CASES["catalogue"].items():
+        rng = np.random.default_rng([TRUST_SEED, 98, n])
+        for i in range(k):
+            case = draw_case(rng, n=n)
+            design = random_design(n, seed=case.seed)
+            out.append((case, as_measured(_run(f"size_catalogue_n{n}_{i:02d}", design, Twin(case.effects())))))
+    return out
+
+
+def size_off_catalogue_cases() -> list[tuple[str, int, pd.DataFrame]]:
+    """Each cause of :data:`OFF_CATALOGUE` at each n of :data:`SIZE_CASES` ``["off_catalogue"]``, on random points."""
+    out = []
+    for n, k in SIZE_CASES["off_catalogue"].items():
+        for c, (cause, change) in enumerate(OFF_CATALOGUE.items()):
+            twin = Twin(world=WorldConfig(**change.get("world", {})), config=TrialConfig(**change.get("trial", {})))
+            for i in range(k):
+                seed = int(np.random.default_rng([TRUST_SEED, 97, n, c, i]).integers(2**31 - 1))
+                out.append((cause, n, as_measured(_run(f"size_off_n{n}_{c}_{i}", random_design(n, seed=seed), twin))))
     return out
 
 
@@ -138,6 +181,8 @@ def simulate_all() -> None:
         catalogue_cases(n)
     off_catalogue_cases()
     lab_cases()
+    size_catalogue_cases()
+    size_off_catalogue_cases()
 
 
 if __name__ == "__main__":
