@@ -141,7 +141,7 @@ def test_explain_gives_no_reason_check_without_a_reason_column_and_one_with_it(m
 
 def test_phi_and_its_interval_read_the_mixture_of_trusting_and_ignoring_the_reasons(model, runs):
     """φ̂ and its 90 % interval come from REASON_TRUST p_joint + (1 − REASON_TRUST) p_success; the Bayes
-    factor from the joint likelihood; the re-simulation checks search the hull of both intervals."""
+    factor from the same mixture's evidence; the re-simulation checks search the hull of both intervals."""
     from attainment_lite.discrepancy import fit_effects, load_emulators
     from attainment_lite.discrepancy.evidence import hpd_interval, mixture_log_density, posterior
     from attainment_lite.discrepancy.likelihood import marginal_evidence
@@ -161,7 +161,9 @@ def test_phi_and_its_interval_read_the_mixture_of_trusting_and_ignoring_the_reas
     mixed = mixture_log_density(phi, [joint, success], [REASON_TRUST, 1 - REASON_TRUST])
     assert (row["phi_low"], row["phi_high"]) == pytest.approx(hpd_interval(phi, mixed, 0.9))
     assert row["phi"] == pytest.approx(phi[np.argmax(mixed)]) and row["phi_low"] <= row["phi"] <= row["phi_high"]
-    assert row["log_bf"] == pytest.approx(posterior(phi, joint)[0] - marginal["l0"] - by_reason["l0"])
+    z_joint, z_success = posterior(phi, joint)[0], posterior(phi, success)[0] + by_reason["l0"]
+    assert row["log_bf"] == pytest.approx(np.log(REASON_TRUST * np.exp(z_joint - z_success) + 1 - REASON_TRUST)
+                                          + z_success - marginal["l0"] - by_reason["l0"])
     s_low, s_high = hpd_interval(phi, success, 0.9)
     j_low, j_high = hpd_interval(phi, joint, 0.9)
     assert (row["check_low"], row["check_high"]) == pytest.approx(
@@ -171,3 +173,19 @@ def test_phi_and_its_interval_read_the_mixture_of_trusting_and_ignoring_the_reas
     inside = (phi >= m_low) & (phi <= m_high)
     density = np.exp(success - success.max()) * np.gradient(phi)
     assert density[inside].sum() / density.sum() >= 1 - 0.01 / (1 - REASON_TRUST) - 0.005
+
+
+def test_reasons_that_the_reason_model_finds_impossible_for_an_effect_cost_it_at_most_log_one_minus_trust(model, runs):
+    """A reason model wrong about an effect cannot sink it: against its evidence from success alone
+    (the reasons at their nominal law) the mixture's Bayes factor loses at most log(1 − REASON_TRUST)."""
+    from attainment_lite.discrepancy import fit_effects, load_emulators
+    from attainment_lite.discrepancy.reasons import REASON_TRUST
+
+    emulators = load_emulators()
+    measured = _run(runs, "torque_limit", float(emulators.grids_["torque_limit"][1])).iloc[:150]
+    measured = measured.assign(failure_reason=lambda t: t["failure_reason"].astype(str))
+    with_reasons = fit_effects(measured, emulators, reasons=model).set_index("effect")["log_bf"]
+    success_only = fit_effects(measured.drop(columns="failure_reason"), emulators).set_index("effect")["log_bf"]
+    floor = success_only + np.log(1 - REASON_TRUST)
+    assert (with_reasons >= floor - 1e-9).all()
+    assert (with_reasons < success_only).any()  # some effect's reasons disagree: the floor is what holds it

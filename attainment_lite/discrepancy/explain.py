@@ -20,7 +20,10 @@ prior's range:
 When the trials carry their failure reasons and the reason model is given, the reasons
 are outcomes of the likelihood too (:mod:`~attainment_lite.discrepancy.reasons`): φ, its
 interval and the Bayes factors read success and reasons together (stall, slide back and
-slip off sideways separate causes that success cannot). The detection's emulator-based
+slip off sideways separate causes that success cannot), with doubt: each is the mixture of
+"the reason model is right" and "it says nothing about φ", the second with probability
+1 − :data:`~attainment_lite.discrepancy.reasons.REASON_TRUST`, since the reason model's own
+error is not counted. The detection's emulator-based
 legs read success alone; where they see nothing, the measured points are replayed on the
 nominal simulator (:mod:`~attainment_lite.discrepancy.replay`), an exact test of success
 and reasons together that carries none of the emulators' error.
@@ -64,7 +67,7 @@ from ..space import AXES
 from .detect import detect
 from .emulator import NOMINAL, profile_matrices
 from .evidence import (ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, hpd_interval,
-                       mixture_log_density, posterior)
+                       mixture_log_density, mixture_log_evidence, posterior)
 from .criticism import predictive_check
 from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
 from .other import other_log_evidence
@@ -107,9 +110,10 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
     profiles, as :func:`~attainment_lite.discrepancy.detect.detect` takes them). With ``reasons``
     (a :class:`~attainment_lite.discrepancy.reasons.ReasonModel`) and a ``failure_reason`` column,
     the failures' reasons are outcomes too: their log-likelihood along φ is added to ℓ(φ) (and
-    the nominal one to ℓ₀), so the Bayes factors read success and reasons together, and φ̂ and
-    its interval the mixture of the posteriors with and without the reasons
-    (:data:`~attainment_lite.discrepancy.reasons.REASON_TRUST`); ``cv_gain`` and
+    the nominal one to ℓ₀), so the Bayes factors read success and reasons together, and φ̂, its
+    interval and the evidence the mixture of the models with and without the reasons
+    (:data:`~attainment_lite.discrepancy.reasons.REASON_TRUST`: "without", the reasons follow
+    the nominal law whatever φ); ``cv_gain`` and
     ``log_bf_trialwise`` stay on success alone. ``check_low``/``check_high``: the range of φ a
     re-simulation of the name searches before it withdraws it (the hull of the intervals with
     and without the reasons, and the mixture's; the interval itself without reasons).
@@ -140,6 +144,15 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
         if with_reasons:
             loglik = loglik + by_reason["profiles"][effect]
         log_evidence, cdf = posterior(phi, loglik)
+        if with_reasons:
+            # The evidence of the same mixture as φ's posterior below: the reason model is right (success and
+            # reasons, jointly) with probability REASON_TRUST, or says nothing about φ, and then the failures'
+            # reasons follow the nominal simulator's law whatever φ (so the nominal evidence is the same under
+            # both). The reason model's error can then cost an effect at most log(1 − REASON_TRUST) of its
+            # evidence from success (until 2026-12-24 the Bayes factors read the reasons as exact; on the
+            # benchmark's 101 cached cases the change moved no verdict of the evidence's margins).
+            log_evidence = mixture_log_evidence([log_evidence, posterior(phi, success_loglik)[0] + by_reason["l0"]],
+                                                [REASON_TRUST, 1 - REASON_TRUST])
         estimate = loglik  # the log density φ̂ and its interval read
         if bases is not None:
             low, high = hpd_interval(phi, loglik, credible)

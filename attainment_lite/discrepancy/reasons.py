@@ -44,7 +44,8 @@ _FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies
 #: estimate, blended linearly in φ between runs) is not counted. The largest of 0.25, 0.5, 0.75, 0.9 whose 90 %
 #: interval covered at least 90 % of 90 held-out simulated cases and whose 99 % interval missed at most one, by a
 #: rule written before it ran (``benchmarks/bench_reason_weight.py``, third run, 2026-12-24: 81 of 90 at 90 %,
-#: no miss at 99 %).
+#: no miss at 99 %). The Bayes factors read the same mixture (the evidence of "says nothing" being success's,
+#: the reasons at their nominal law), so the reasons cost an effect at most log(1 − REASON_TRUST) of it.
 REASON_TRUST = 0.9
 
 
