@@ -29,7 +29,11 @@ successes of 60 hidden catalogue effects at their true φ, mostly between grid v
 over a case's successes its errors do not cancel (they are shared between nearby points, and each
 run's estimate has its own): with each effect at its best φ, the times alone favoured a wrong
 effect by more than ln 20 in 6 of those 60 cases, and read the ice's friction at 0.1-0.4 for true
-values of 0.05-0.09 (in 6 of 14 at the end of its range). So the diagnosis does not weigh the times in its likelihood; they withdraw a name
+values of 0.05-0.09 (in 6 of 14 at the end of its range). Counting the errors jointly does not mend it
+(measured by prototypes not kept): a Gaussian copula whose correlation is an RBF kernel in scaled x,
+its share (0.7) and length-scale (0.5) fitted at the truth of the 90 reason-weight calibration cases,
+cut the true effect's median evidence over nominal to 17 nats but left a wrong effect ahead by more
+than ln 20 in 11 of the 60. So the diagnosis does not weigh the times in its likelihood; they withdraw a name
 by exact re-simulation (:mod:`~attainment_lite.discrepancy.times`), and this model says, in the
 design's words, what a batch's times would add (:func:`time_separation`).
 """
