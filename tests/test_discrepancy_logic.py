@@ -244,11 +244,3 @@ def test_a_mixture_of_posteriors_weights_the_models_not_their_likelihoods():
     with pytest.raises(ValueError, match="weights"):
         mixture_log_density(phi, [sharp, broad], [0.7, 0.7])
 
-
-def test_a_mixtures_evidence_is_the_weighted_sum_of_its_models_and_names_bad_weights():
-    from attainment_lite.discrepancy.evidence import mixture_log_evidence
-
-    assert mixture_log_evidence([np.log(2.0), np.log(6.0)], [0.75, 0.25]) == pytest.approx(np.log(3.0))
-    assert mixture_log_evidence([-1e4, 0.0], [0.9, 0.1]) == pytest.approx(np.log(0.1))  # the other model's floor
-    with pytest.raises(ValueError, match="weights: expected 2 probabilities"):
-        mixture_log_evidence([0.0, 1.0], [0.7, 0.7])

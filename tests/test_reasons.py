@@ -175,7 +175,7 @@ def test_phi_and_its_interval_read_the_mixture_of_trusting_and_ignoring_the_reas
     assert density[inside].sum() / density.sum() >= 1 - 0.01 / (1 - REASON_TRUST) - 0.005
 
 
-def test_reasons_that_the_reason_model_finds_impossible_for_an_effect_cost_it_at_most_log_one_minus_trust(model, runs):
+def test_reasons_that_the_reason_model_finds_unlikely_for_an_effect_cost_it_at_most_log_one_minus_trust(model, runs):
     """A reason model wrong about an effect cannot sink it: against its evidence from success alone
     (the reasons at their nominal law) the mixture's Bayes factor loses at most log(1 − REASON_TRUST)."""
     from attainment_lite.discrepancy import fit_effects, load_emulators
@@ -189,3 +189,11 @@ def test_reasons_that_the_reason_model_finds_impossible_for_an_effect_cost_it_at
     floor = success_only + np.log(1 - REASON_TRUST)
     assert (with_reasons >= floor - 1e-9).all()
     assert (with_reasons < success_only).any()  # some effect's reasons disagree: the floor is what holds it
+
+
+def test_the_doubted_reason_likelihood_keeps_the_nominal_one_and_floors_the_rest():
+    from attainment_lite.discrepancy.reasons import REASON_TRUST, doubted_reason_loglik
+
+    assert doubted_reason_loglik(-12.0, -12.0) == pytest.approx(-12.0)
+    assert doubted_reason_loglik(-1e4, -12.0) == pytest.approx(-12.0 + np.log(1 - REASON_TRUST))
+    assert doubted_reason_loglik(-2.0, -12.0) == pytest.approx(-2.0 + np.log(REASON_TRUST), abs=1e-4)

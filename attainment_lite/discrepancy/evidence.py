@@ -15,7 +15,7 @@ from .likelihood import log_likelihood
 from .uncertainty import draw_outcomes
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "BF_PRINT_CAP_LOG10", "bayes_factor_text", "trapezoid_weights", "posterior",
-           "mixture_log_density", "mixture_log_evidence", "widen_to_grid", "credible_interval", "hpd_interval", "goodness_of_fit"]
+           "mixture_log_density", "widen_to_grid", "credible_interval", "hpd_interval", "goodness_of_fit"]
 
 #: Level of the detection test and of the goodness-of-fit test after extension.
 ALPHA = 0.05
@@ -68,20 +68,6 @@ def mixture_log_density(phi: np.ndarray, logliks, weights) -> np.ndarray:
         raise ValueError(f"weights: expected {len(logliks)} probabilities that sum to 1, got {weights.tolist()}")
     terms = [np.log(w) + np.asarray(ll, float) - posterior(phi, ll)[0] for w, ll in zip(weights, logliks) if w > 0]
     return logsumexp(np.vstack(terms), axis=0)
-
-
-def mixture_log_evidence(log_evidences, weights) -> float:
-    """log Σ_k w_k Z_k: the evidence of the mixture of models k with probabilities ``weights``, from their log evidences.
-
-    The evidence a mixture posterior (:func:`mixture_log_density`) belongs to: where one
-    model (the reason model right) and another (it says nothing) disagree, the data's
-    probability is their weighted sum, so neither's error can cost more than log w of it.
-    """
-    weights = np.asarray(weights, float)
-    log_evidences = np.asarray(log_evidences, float)
-    if weights.shape != log_evidences.shape or np.any(weights < 0) or not np.isclose(weights.sum(), 1):
-        raise ValueError(f"weights: expected {log_evidences.size} probabilities that sum to 1, got {weights.tolist()}")
-    return float(logsumexp(log_evidences, b=weights))
 
 
 def widen_to_grid(low: float, high: float, grid: np.ndarray) -> tuple[float, float]:

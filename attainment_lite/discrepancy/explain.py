@@ -67,12 +67,12 @@ from ..space import AXES
 from .detect import detect
 from .emulator import NOMINAL, profile_matrices
 from .evidence import (ALPHA, STRONG_LOG_BF, bayes_factor_text, credible_interval, hpd_interval,
-                       mixture_log_density, mixture_log_evidence, posterior)
+                       mixture_log_density, posterior)
 from .criticism import predictive_check
 from .likelihood import has_error_model, log_likelihood, marginal_evidence, profile_log_likelihoods
 from .other import other_log_evidence
 from .pairs import best_single_log_bf, explain_pair
-from .reasons import REASON_TRUST, has_reasons, reason_check, reason_codes, reason_profiles
+from .reasons import REASON_TRUST, doubted_reason_loglik, has_reasons, reason_check, reason_codes, reason_profiles
 from .replay import confirm_by_replay, replay_test, with_replay
 from .times import has_times, time_check
 
@@ -145,14 +145,11 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
             loglik = loglik + by_reason["profiles"][effect]
         log_evidence, cdf = posterior(phi, loglik)
         if with_reasons:
-            # The evidence of the same mixture as φ's posterior below: the reason model is right (success and
-            # reasons, jointly) with probability REASON_TRUST, or says nothing about φ, and then the failures'
-            # reasons follow the nominal simulator's law whatever φ (so the nominal evidence is the same under
-            # both). The reason model's error can then cost an effect at most log(1 − REASON_TRUST) of its
-            # evidence from success (until 2026-12-24 the Bayes factors read the reasons as exact; on the
-            # benchmark's 101 cached cases the change moved no verdict of the evidence's margins).
-            log_evidence = mixture_log_evidence([log_evidence, posterior(phi, success_loglik)[0] + by_reason["l0"]],
-                                                [REASON_TRUST, 1 - REASON_TRUST])
+            # The evidence of the same mixture as φ's posterior below (doubted_reason_loglik): the reason model is
+            # right with probability REASON_TRUST, or says nothing about φ. Until 2026-12-24 the Bayes factors read
+            # the reasons as exact; on the benchmark's 101 cached cases the change moved no verdict of the margins.
+            log_evidence = posterior(phi, success_loglik + doubted_reason_loglik(by_reason["profiles"][effect],
+                                                                                 by_reason["l0"]))[0]
         estimate = loglik  # the log density φ̂ and its interval read
         if bases is not None:
             low, high = hpd_interval(phi, loglik, credible)

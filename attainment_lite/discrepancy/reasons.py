@@ -30,7 +30,7 @@ from ..validation import check_positive_int, check_probability, check_seed
 from .emulator import NOMINAL, grid_bracket
 
 __all__ = ["REASONS", "REASON_TRUST", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
-           "reason_profiles", "reason_codes", "reason_check"]
+           "reason_profiles", "doubted_reason_loglik", "reason_codes", "reason_check"]
 
 #: The failure reasons, in the order of the model's probability columns ("none" is a success).
 REASONS: tuple[str, ...] = tuple(r for r in FAILURE_REASONS if r != "none")
@@ -44,8 +44,9 @@ _FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies
 #: estimate, blended linearly in φ between runs) is not counted. The largest of 0.25, 0.5, 0.75, 0.9 whose 90 %
 #: interval covered at least 90 % of 90 held-out simulated cases and whose 99 % interval missed at most one, by a
 #: rule written before it ran (``benchmarks/bench_reason_weight.py``, third run, 2026-12-24: 81 of 90 at 90 %,
-#: no miss at 99 %). The Bayes factors read the same mixture (the evidence of "says nothing" being success's,
-#: the reasons at their nominal law), so the reasons cost an effect at most log(1 − REASON_TRUST) of it.
+#: no miss at 99 %). The diagnosis's Bayes factors read the same mixture (:func:`doubted_reason_loglik`); the
+#: design's posterior over causes, which only chooses trials, takes the reasons at their word (doubting them
+#: there left the design chapter's hidden angle bias `ambiguous` after its 40 trials, named at 32 without).
 REASON_TRUST = 0.9
 
 
@@ -224,6 +225,18 @@ def reason_profiles(measured: pd.DataFrame, model: ReasonModel, phis_by_effect: 
     rows = np.arange(len(codes))
     out = {e: np.log(model.profile(X, e, phis)[:, rows, codes]).sum(axis=1) for e, phis in phis_by_effect.items()}
     return {"l0": _loglik(model.proba(X), codes), "profiles": out}
+
+
+def doubted_reason_loglik(loglik, nominal_loglik: float) -> np.ndarray:
+    """The failures' reason log-likelihood of each hypothesis, doubted: log[T e^ℓ + (1 − T) e^ℓ₀], T = REASON_TRUST.
+
+    With probability T the reason model is right; otherwise it says nothing about the cause,
+    and the reasons follow the nominal simulator's law (ℓ₀, ``nominal_loglik``) whatever the
+    hypothesis -- so the nominal one keeps ℓ₀, and a reason model wrong about a hypothesis
+    costs it at most log(1 − T) against what success says. Integrated over φ it is the
+    evidence of the same mixture as φ's posterior in :func:`~attainment_lite.discrepancy.explain.fit_effects`.
+    """
+    return np.logaddexp(np.log(REASON_TRUST) + np.asarray(loglik, float), np.log1p(-REASON_TRUST) + nominal_loglik)
 
 
 def reason_log_likelihood(measured: pd.DataFrame, model: ReasonModel, effect: str = NOMINAL,
