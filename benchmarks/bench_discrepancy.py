@@ -17,7 +17,13 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
 - any amount of data (part ``sizes``, its targets written before its first run,
   2026-12-24): false alarms on 30, 60, 1000 and 2000 fresh nominal trials; hidden
   catalogue effects at n = 40 and 1000 and the seven off-catalogue causes at n = 600, all
-  on random points.
+  on random points. First run (2026-12-24, on 57f2ba2's diagnosis, before the Bayes factors
+  doubted the reasons; 92 min beside other work): false alarms 0 / 40 at n = 30 and 60
+  (Wilson upper 0.088), 0 / 12 at 1000 (0.243) and 0 / 6 at 2000 (0.390); at n = 40, 10 of
+  20 named, none wrong (the rest ``no_discrepancy`` 9, ``unexplained`` 1); at n = 1000,
+  9 of 10 named, none wrong (an ice friction undetected); off the catalogue at n = 600,
+  no name in 7 (``unexplained`` 4, ``ambiguous`` 1, ``no_discrepancy`` 2: the friction
+  varying per run and the longer ice patch).
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
