@@ -145,7 +145,7 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
             loglik = loglik + by_reason["profiles"][effect]
         log_evidence, cdf = posterior(phi, loglik)
         if with_reasons:
-            # The evidence of the same mixture as φ's posterior below (doubted_reason_loglik): the reason model is
+            # The evidence of the two models φ's posterior below mixes (doubted_reason_loglik): the reason model is
             # right with probability REASON_TRUST, or says nothing about φ. Until 2026-12-24 the Bayes factors read
             # the reasons as exact; on the benchmark's 101 cached cases the change moved no verdict of the margins.
             log_evidence = posterior(phi, success_loglik + doubted_reason_loglik(by_reason["profiles"][effect],

@@ -234,7 +234,10 @@ def doubted_reason_loglik(loglik, nominal_loglik: float) -> np.ndarray:
     and the reasons follow the nominal simulator's law (ℓ₀, ``nominal_loglik``) whatever the
     hypothesis -- so the nominal one keeps ℓ₀, and a reason model wrong about a hypothesis
     costs it at most log(1 − T) against what success says. Integrated over φ it is the
-    evidence of the same mixture as φ's posterior in :func:`~attainment_lite.discrepancy.explain.fit_effects`.
+    evidence of the two models that φ's posterior in :func:`~attainment_lite.discrepancy.explain.fit_effects`
+    mixes, with the same probabilities (that posterior keeps them as they are, where the
+    evidence's own posterior would reweigh them by the data: see
+    :func:`~attainment_lite.discrepancy.evidence.mixture_log_density`).
     """
     return np.logaddexp(np.log(REASON_TRUST) + np.asarray(loglik, float), np.log1p(-REASON_TRUST) + nominal_loglik)
 
