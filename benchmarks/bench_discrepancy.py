@@ -105,6 +105,19 @@ def _rate(k: int, n: int, key: str) -> dict:
     return {key: k / n if n else float("nan"), f"{key}_upper": float(hi[0]), f"{key}_n": n}
 
 
+def _name_figures(named: list[tuple[str, str]], suffix: str) -> dict:
+    """Accuracy, wrong-name rate and confusion of (verdict label, truth) pairs, keys ending in ``suffix``."""
+    return {f"name_accuracy{suffix}": sum(a == b for a, b in named) / len(named),
+            f"wrong_name_rate{suffix}": sum(_is_wrong(a, b) for a, b in named) / len(named),
+            f"confusion{suffix}": dict(sorted(Counter(f"{b} -> {a}" for a, b in named).items()))}
+
+
+def _off_figures(rows: list[tuple[str, str]], suffix: str = "") -> dict:
+    """Wrong-name rate and confusion of (cause, verdict label) pairs off the catalogue, keys ending in ``suffix``."""
+    return {f"off_catalogue_wrong_name_rate{suffix}": sum(v not in SAFE for _, v in rows) / len(rows),
+            f"off_catalogue{suffix}": dict(sorted(Counter(f"{c} -> {v}" for c, v in rows).items()))}
+
+
 def _first_part(emulators) -> dict:
     """Naming at n = 150 (the trust cases' 30 hidden effects), the gain, and false alarms on a Sobol design.
 
@@ -191,9 +204,7 @@ def _naming_and_coverage(emulators) -> dict:
             covered.append(own["phi_low"] <= case.phi <= own["phi_high"])
             widths[case.effect].append((own["phi_high"] - own["phi_low"]) / (hi - lo))
         if n == 300:
-            out["name_accuracy_n300"] = sum(a == b for a, b in named) / len(named)
-            out["wrong_name_rate_n300"] = sum(_is_wrong(a, b) for a, b in named) / len(named)
-            out["confusion_n300"] = dict(sorted(Counter(f"{b} -> {a}" for a, b in named).items()))
+            out.update(_name_figures(named, "_n300"))
     out.update(_rate(sum(covered), len(covered), "phi_coverage_90"))
     out["median_interval_width"] = {e: float(np.median(w)) for e, w in sorted(widths.items())}
     if WIDTH_BEFORE:
@@ -204,14 +215,11 @@ def _naming_and_coverage(emulators) -> dict:
 
 
 def _off_catalogue(emulators) -> dict:
-    rows = []
-    for cause, measured in trust_cases.off_catalogue_cases()[: 4 if QUICK else None]:
-        rows.append({"cause": cause, "verdict": verdict_label(_diagnose(measured, emulators))})
-    wrong = [r for r in rows if r["verdict"] not in SAFE]
-    return {"off_catalogue_wrong_name_rate": len(wrong) / len(rows), "n_off_catalogue": len(rows),
+    rows = [(cause, verdict_label(_diagnose(measured, emulators)))
+            for cause, measured in trust_cases.off_catalogue_cases()[: 4 if QUICK else None]]
+    return {**_off_figures(rows), "n_off_catalogue": len(rows),
             # reported, no target: a cause off the catalogue seen as a discrepancy at all
-            "off_catalogue_detected_rate": sum(r["verdict"] != "no_discrepancy" for r in rows) / len(rows),
-            "off_catalogue": dict(sorted(Counter(f"{r['cause']} -> {r['verdict']}" for r in rows).items()))}
+            "off_catalogue_detected_rate": sum(v != "no_discrepancy" for _, v in rows) / len(rows)}
 
 
 def _lab(emulators) -> dict:
@@ -244,15 +252,12 @@ def _sizes(emulators) -> dict:
     for case, measured in trust_cases.size_catalogue_cases()[: 4 if QUICK else None]:
         by_n[case.n].append((verdict_label(_diagnose(measured, emulators)), case.effect))
     for n, named in sorted(by_n.items()):
-        out[f"name_accuracy_n{n}"] = sum(a == b for a, b in named) / len(named)
-        out[f"wrong_name_rate_n{n}"] = sum(_is_wrong(a, b) for a, b in named) / len(named)
-        out[f"confusion_n{n}"] = dict(sorted(Counter(f"{b} -> {a}" for a, b in named).items()))
+        out.update(_name_figures(named, f"_n{n}"))
     off = defaultdict(list)
     for cause, n, measured in trust_cases.size_off_catalogue_cases()[: 2 if QUICK else None]:
         off[n].append((cause, verdict_label(_diagnose(measured, emulators))))
     for n, rows in sorted(off.items()):
-        out[f"off_catalogue_wrong_name_rate_n{n}"] = sum(v not in SAFE for _, v in rows) / len(rows)
-        out[f"off_catalogue_n{n}"] = dict(sorted(Counter(f"{c} -> {v}" for c, v in rows).items()))
+        out.update(_off_figures(rows, f"_n{n}"))
     return out
 
 

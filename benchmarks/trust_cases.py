@@ -125,7 +125,7 @@ def size_off_catalogue_cases() -> list[tuple[str, int, pd.DataFrame]]:
     out = []
     for n, k in SIZE_CASES["off_catalogue"].items():
         for c, (cause, change) in enumerate(OFF_CATALOGUE.items()):
-            twin = Twin(world=WorldConfig(**change.get("world", {})), config=TrialConfig(**change.get("trial", {})))
+            twin = _off_catalogue_twin(change)
             for i in range(k):
                 seed = int(np.random.default_rng([TRUST_SEED, 97, n, c, i]).integers(2**31 - 1))
                 out.append((cause, n, as_measured(_run(f"size_off_n{n}_{c}_{i}", random_design(n, seed=seed), twin))))
@@ -152,11 +152,16 @@ def _sobol(case: HiddenCase) -> pd.DataFrame:
     return sobol_design(case.n, seed=case.seed)
 
 
+def _off_catalogue_twin(change: dict) -> Twin:
+    """The twin of one cause of :data:`OFF_CATALOGUE`: its world and trial settings changed."""
+    return Twin(world=WorldConfig(**change.get("world", {})), config=TrialConfig(**change.get("trial", {})))
+
+
 def off_catalogue_cases(n: int = 150) -> list[tuple[str, pd.DataFrame]]:
     """:data:`N_OFF_CATALOGUE_EACH` cases of each cause in :data:`OFF_CATALOGUE`, each on its own Sobol design."""
     out = []
     for c, (cause, change) in enumerate(OFF_CATALOGUE.items()):
-        twin = Twin(world=WorldConfig(**change.get("world", {})), config=TrialConfig(**change.get("trial", {})))
+        twin = _off_catalogue_twin(change)
         for i in range(N_OFF_CATALOGUE_EACH):
             case = HiddenCase(None, None, n, int(np.random.default_rng([TRUST_SEED, 7, c, i]).integers(2**31 - 1)))
             out.append((cause, as_measured(_run(f"off_{c}_{i}", _sobol(case), twin))))

@@ -243,4 +243,3 @@ def test_a_mixture_of_posteriors_weights_the_models_not_their_likelihoods():
         pytest.approx(hpd_interval(phi, sharp, 0.9))
     with pytest.raises(ValueError, match="weights"):
         mixture_log_density(phi, [sharp, broad], [0.7, 0.7])
-

@@ -41,7 +41,7 @@ from ..space import AXES
 from ..validation import check_positive_int
 from .uncertainty import ErrorBasis, blend, error_basis, marginal_log_likelihood
 
-__all__ = ["NOMINAL", "grid_bracket", "EffectEmulators", "load_emulators", "emulators_cache_path", "profile_matrices", "ERROR_SCALES",
+__all__ = ["NOMINAL", "grid_bracket", "bracket_one", "EffectEmulators", "load_emulators", "emulators_cache_path", "profile_matrices", "ERROR_SCALES",
            "CALIBRATION_DATASETS"]
 
 #: Label of the nominal simulator's run in the emulators data set.
@@ -63,7 +63,6 @@ def _fit_run(X: pd.DataFrame, y: pd.Series, seed: int, kernel_of=None):
     return PerformanceModel(seed=seed, kernel_of=kernel_of).fit(X, y)
 
 
-
 def grid_bracket(grid: np.ndarray, phis) -> tuple[np.ndarray, np.ndarray]:
     """For each φ, the index j of the grid interval [grid[j], grid[j + 1]] that holds it and its weight w in it.
 
@@ -73,6 +72,15 @@ def grid_bracket(grid: np.ndarray, phis) -> tuple[np.ndarray, np.ndarray]:
     phis = np.asarray(phis, dtype=float)
     j = np.clip(np.searchsorted(grid, phis, side="right") - 1, 0, len(grid) - 2)
     return j, (phis - grid[j]) / (grid[j + 1] - grid[j])
+
+
+def bracket_one(effect: str, grid: np.ndarray, phi) -> tuple[int, float]:
+    """:func:`grid_bracket` of one φ, refused with the effect named when it is missing or outside the runs' range."""
+    if phi is None or not np.isfinite(phi) or not grid[0] <= phi <= grid[-1]:
+        raise ValueError(f"{effect}: φ must lie in the runs' range [{grid[0]:g}, {grid[-1]:g}]; got {phi!r}")
+    j, w = grid_bracket(grid, phi)
+    return int(j), float(w)
+
 
 class EffectEmulators:
     """p̂(x | effect, φ), fitted once from the emulator runs.

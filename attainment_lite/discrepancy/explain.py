@@ -143,13 +143,12 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
         success_loglik = loglik
         if with_reasons:
             loglik = loglik + by_reason["profiles"][effect]
-        log_evidence, cdf = posterior(phi, loglik)
-        if with_reasons:
-            # The evidence of the two models φ's posterior below mixes (doubted_reason_loglik): the reason model is
-            # right with probability REASON_TRUST, or says nothing about φ. Until 2026-12-24 the Bayes factors read
-            # the reasons as exact; on the benchmark's 101 cached cases the change moved no verdict of the margins.
-            log_evidence = posterior(phi, success_loglik + doubted_reason_loglik(by_reason["profiles"][effect],
-                                                                                 by_reason["l0"]))[0]
+        # With reasons, the evidence of the two models φ's posterior below mixes (doubted_reason_loglik): the reason
+        # model is right with probability REASON_TRUST, or says nothing about φ. Until 2026-12-24 the Bayes factors
+        # read the reasons as exact; on the benchmark's 101 cached cases the change moved no verdict of the margins.
+        evidence_loglik = (success_loglik + doubted_reason_loglik(by_reason["profiles"][effect], by_reason["l0"])
+                           if with_reasons else loglik)
+        log_evidence, _ = posterior(phi, evidence_loglik)
         estimate = loglik  # the log density φ̂ and its interval read
         if bases is not None:
             low, high = hpd_interval(phi, loglik, credible)
@@ -168,7 +167,8 @@ def fit_effects(measured: pd.DataFrame, emulators, *, profiles: dict | None = No
                 s_low, s_high = hpd_interval(phi, success_loglik, credible)
                 check_low, check_high = min(check_low, s_low, low), max(check_high, s_high, high)
         else:
-            low, high = check_low, check_high = credible_interval(phi, cdf, credible, emulators.grids_[effect])
+            low, high = check_low, check_high = credible_interval(phi, posterior(phi, loglik)[1], credible,
+                                                                  emulators.grids_[effect])
         best = int(np.argmax(estimate))
         rows.append({
             "effect": effect, "phi": float(phi[best]), "phi_low": low, "phi_high": high,

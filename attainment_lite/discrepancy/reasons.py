@@ -27,7 +27,7 @@ from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES, unit_scaled
 from ..trials_table import FAILURE_REASONS
 from ..validation import check_positive_int, check_probability, check_seed
-from .emulator import NOMINAL, grid_bracket
+from .emulator import NOMINAL, bracket_one, grid_bracket
 
 __all__ = ["REASONS", "REASON_TRUST", "ReasonModel", "load_reason_model", "has_reasons", "reason_log_likelihood",
            "reason_profiles", "doubted_reason_loglik", "reason_codes", "reason_check"]
@@ -137,10 +137,7 @@ class ReasonModel:
         if effect not in self.grids_:
             raise ValueError(f"effect must be 'nominal' or one of {list(self.grids_)}; got {effect!r}")
         grid = self.grids_[effect]
-        if phi is None or not np.isfinite(phi) or not grid[0] <= phi <= grid[-1]:
-            raise ValueError(f"{effect}: φ must lie in the runs' range [{grid[0]:g}, {grid[-1]:g}]; got {phi!r}")
-        j, w = grid_bracket(grid, phi)
-        j, w = int(j), float(w)
+        j, w = bracket_one(effect, grid, phi)
         low = self._run(effect, float(grid[j])).proba(Xs)
         return low if w == 0 else (1 - w) * low + w * self._run(effect, float(grid[j + 1])).proba(Xs)
 

@@ -46,7 +46,7 @@ import pandas as pd
 from ..runs.datasets import fit_once
 from ..sim.effects import EFFECTS, nominal_value
 from ..space import AXES, unit_scaled
-from .emulator import NOMINAL, grid_bracket
+from .emulator import NOMINAL, bracket_one
 
 __all__ = ["TimeModel", "load_time_model", "success_log_times", "time_log_likelihood", "time_profiles", "time_separation"]
 
@@ -114,7 +114,6 @@ class _Shape:
         return (1 - self.robust) * np.interp(z, _Z_GRID, self._cdf, left=0.0, right=1.0) + self.robust * self._t.cdf(z)
 
 
-
 def _points(X: pd.DataFrame, log_t) -> tuple[np.ndarray, np.ndarray]:
     """The points scaled and their log times, as many of each."""
     log_t = np.asarray(log_t, float)
@@ -122,6 +121,7 @@ def _points(X: pd.DataFrame, log_t) -> tuple[np.ndarray, np.ndarray]:
     if len(log_t) != len(Xs):
         raise ValueError(f"log_t has {len(log_t)} values for {len(Xs)} points")
     return Xs, log_t
+
 
 class TimeModel:
     """p(log time | success, x, effect, φ), fitted once from the emulator runs.
@@ -185,10 +185,7 @@ class TimeModel:
         if effect not in self.grids_:
             raise ValueError(f"effect must be 'nominal' or one of {list(self.grids_)}; got {effect!r}")
         grid = self.grids_[effect]
-        if phi is None or not np.isfinite(phi) or not grid[0] <= phi <= grid[-1]:
-            raise ValueError(f"{effect}: φ must lie in the runs' range [{grid[0]:g}, {grid[-1]:g}]; got {phi!r}")
-        j, w = grid_bracket(grid, phi)
-        j, w = int(j), float(w)
+        j, w = bracket_one(effect, grid, phi)
         parts = [(1 - w, self._run(effect, float(grid[j]))), (w, self._run(effect, float(grid[j + 1])))]
         return [(a, r) for a, r in parts if a > 0]
 
