@@ -137,6 +137,9 @@ def test_explain_gives_no_reason_check_without_a_reason_column_and_one_with_it(m
     assert rc["best_effect"] == report["candidates"][0]["effect"]
     assert json.loads(report_json(report))["reason_check"]["p_value"] == rc["p_value"]
     assert "failure reasons (32 failures)" in report_text(report)
+    all_succeeded = measured.assign(success=True, failure_reason="none")
+    text = report_text(explain(all_succeeded, _FlatEmulators(), replay=False, n_boot=100, reasons=model))
+    assert "failure reasons: none to read" in text and "agree with" not in text  # nothing to agree with
 
 
 def test_phi_and_its_interval_read_the_mixture_of_trusting_and_ignoring_the_reasons(model, runs):

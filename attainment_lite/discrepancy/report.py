@@ -123,7 +123,9 @@ def report_text(report: dict) -> str:
         lines.append(f"the name replayed at the measured points: {confirm['reason']} -> "
                      f"{'the name stands' if confirm['agrees'] else 'the name is withdrawn'}")
     rc = report.get("reason_check")
-    if rc is not None:
+    if rc is not None and rc["n_failures"] == 0:
+        lines.append("failure reasons: none to read (every measured trial succeeded)")
+    elif rc is not None:
         lines.append(f"failure reasons ({rc['n_failures']} failures) "
                      f"{'agree' if rc['agrees'] else 'disagree'} with {rc['best_effect']} = {rc['best_phi']:.3g} "
                      f"(reason deviance test p = {rc['p_value']:.3g}; reason counts p = {rc['counts_p_value']:.3g}; "
