@@ -55,6 +55,18 @@ It chose π = 0.9: its 90 % interval covered 81 of the 90 (0.900), its 99 % inte
 of them (the hull: 0.989 and all; the joint, w = 1: 0.833 and 86 of 90). The known
 failure still fails at π = 0.9 at 99 % (20–35 kg; success alone gives 20–38); the test of
 a random hidden effect now reads the 99.9 % interval, where it passes.
+
+**Fourth run (later the same day): the exact highest-density interval.** Until then
+:func:`~attainment_lite.discrepancy.evidence.hpd_interval` kept whole cells of the fine
+grid, which rounds every interval outwards; it now finds the level at which the
+piecewise-linear density holds the mass and puts the ends inside cells. The rule (the
+third's, unchanged) was run again on the same ninety cases, as it must be when the
+interval it judges changes. π = 0.9 now covers 76 of 90 (0.844) at 90 %, below the rule;
+it chose **π = 0.75**: 87 of 90 (0.967) at 90 %, no miss at 99 % (w = 1: 0.789 and five
+misses; success alone 0.989). Median widths at π = 0.75, as fractions of the prior:
+angle 0.116, latency 0.090, ice 0.109, payload 0.220, torque 0.111 (π = 0.9: 0.112,
+0.062, 0.109, 0.205, 0.101). Measured on the bench's sixty naming cases before this run,
+with π = 0.9 (seen, so said): the exact interval's coverage 53 of 60, the rounded one's 54.
 """
 
 from __future__ import annotations

@@ -102,3 +102,13 @@ def test_the_hpd_interval_keeps_the_end_of_the_prior_where_the_posterior_piles_u
     peaked = -0.5 * ((phi - 0.5) / 0.05) ** 2
     lo, hi = hpd_interval(phi, peaked, 0.9)
     assert lo == pytest.approx(0.5 - 1.645 * 0.05, abs=0.01) and hi == pytest.approx(0.5 + 1.645 * 0.05, abs=0.01)
+
+
+def test_the_hpd_interval_ends_inside_grid_cells_where_the_posterior_crosses_its_level():
+    """On a coarse grid (a cell of a quarter σ) the 90 % interval is the normal's ±1.645 σ to 0.015 σ (a sixteenth of a
+    cell), not rounded out to whole cells; a flat posterior gives the whole prior."""
+    phi = np.linspace(-5, 5, 41)
+    lo, hi = hpd_interval(phi, -0.5 * phi ** 2, 0.9)
+    assert lo == pytest.approx(-1.645, abs=0.015) and hi == pytest.approx(1.645, abs=0.015)
+    assert not np.isin([lo, hi], phi).any()
+    assert hpd_interval(phi, np.zeros_like(phi), 0.9) == (-5.0, 5.0)

@@ -9,6 +9,7 @@ the emulated values; the deviance test of the outcomes under the extended simula
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import brentq
 from scipy.special import logsumexp
 
 from .likelihood import log_likelihood
@@ -92,18 +93,39 @@ def credible_interval(phi: np.ndarray, cdf: np.ndarray, credible: float, grid: n
 def hpd_interval(phi: np.ndarray, loglik: np.ndarray, credible: float) -> tuple[float, float]:
     """The highest-posterior-density ``credible`` interval of φ (uniform prior on the grid's range).
 
-    The posterior's density on the fine grid, ranked; the smallest set of grid cells
-    holding ``credible`` of the mass, reported as its hull (one interval: the profile
-    is unimodal in the cases that matter, and a hull never reports less than the set).
+    The posterior's density is taken linear between the fine grid's points, as the
+    trapezoid rule of the evidence takes it; the level c is found at which the set
+    {density > c} holds ``credible`` of the mass, and the set is reported as its hull (one
+    interval: the profile is unimodal in the cases that matter, and a hull never reports
+    less than the set). Its ends fall inside grid cells: until 2026-12-24 whole cells
+    were kept, which widened the 90 % interval by about one cell and its coverage with it.
     """
     phi = np.asarray(phi, float)
-    density = np.exp(loglik - np.max(loglik))
-    widths = np.diff(phi)
-    cell = 0.5 * (density[1:] + density[:-1]) * widths  # trapezoid mass of each cell
-    order = np.argsort(-(cell / widths))
-    mass = np.cumsum(cell[order]) / cell.sum()
-    keep = order[:int(np.searchsorted(mass, credible) + 1)]
-    return float(phi[keep.min()]), float(phi[keep.max() + 1])
+    d = np.exp(np.asarray(loglik, float) - np.max(loglik))
+    a, b, w = d[:-1], d[1:], np.diff(phi)
+    low_end, high_end = np.minimum(a, b), np.maximum(a, b)
+    total = float(np.sum(0.5 * (a + b) * w))
+
+    def share_above(c: float) -> float:
+        whole = low_end >= c
+        part = ~whole & (high_end > c)
+        frac = np.divide(high_end - c, high_end - low_end, out=np.zeros_like(w), where=part)
+        mass = np.where(whole, 0.5 * (a + b) * w, 0.0) + np.where(part, frac * w * 0.5 * (high_end + c), 0.0)
+        return float(mass.sum()) / total
+
+    if share_above(1.0 - 1e-12) >= credible:  # flat at its top: the whole plateau
+        c = 1.0 - 1e-12
+    else:
+        c = brentq(lambda level: share_above(level) - credible, 0.0, 1.0 - 1e-12, xtol=1e-12)
+    cells = np.flatnonzero(high_end > c)
+    first, last = cells[0], cells[-1]
+
+    def crossing(k: int) -> float:
+        return float(phi[k] + w[k] * (c - a[k]) / (b[k] - a[k]))
+
+    low = float(phi[first]) if a[first] >= c else crossing(first)
+    high = float(phi[last + 1]) if b[last] >= c else crossing(last)
+    return low, high
 
 
 def goodness_of_fit(y: np.ndarray, p: np.ndarray, *, n_boot: int = 2000, seed: int = 0, basis=None) -> float:

@@ -43,11 +43,12 @@ _FLOOR = 0.5     # pseudo-count of every reason in the run's overall frequencies
 #: REASON_TRUST p(φ | success, reasons) + (1 − REASON_TRUST) p(φ | success), since the model's own error (a kNN
 #: estimate, blended linearly in φ between runs) is not counted. The largest of 0.25, 0.5, 0.75, 0.9 whose 90 %
 #: interval covered at least 90 % of 90 held-out simulated cases and whose 99 % interval missed at most one, by a
-#: rule written before it ran (``benchmarks/bench_reason_weight.py``, third run, 2026-12-24: 81 of 90 at 90 %,
-#: no miss at 99 %). The diagnosis's Bayes factors read the same mixture (:func:`doubted_reason_loglik`); the
+#: rule written before it ran (``benchmarks/bench_reason_weight.py``; its third run chose 0.9 at 81 of 90 with
+#: intervals of whole grid cells; its fourth, 2026-12-24, with the exact highest-density interval, 0.75: 87 of 90
+#: at 90 %, where 0.9 held 76; no miss at 99 %). The diagnosis's Bayes factors read the same mixture (:func:`doubted_reason_loglik`); the
 #: design's posterior over causes, which only chooses trials, takes the reasons at their word (doubting them
 #: there left the design chapter's hidden angle bias `ambiguous` after its 40 trials, named at 32 without).
-REASON_TRUST = 0.9
+REASON_TRUST = 0.75
 
 
 class _RunEstimate:
