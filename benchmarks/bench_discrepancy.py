@@ -24,6 +24,15 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   9 of 10 named, none wrong (an ice friction undetected); off the catalogue at n = 600,
   no name in 7 (``unexplained`` 4, ``ambiguous`` 1, ``no_discrepancy`` 2: the friction
   varying per run and the longer ice patch).
+- re-run after φ's interval became the exact highest-density one and REASON_TRUST 0.75
+  (1d91726, 2026-12-24, idle machine; parts ``naming``, ``off_catalogue``, ``lab``):
+  ``name_accuracy_n300`` 0.967, wrong 0 (one payload ``unexplained``); ``phi_coverage_90``
+  0.917 on 60 cases (Wilson upper 0.964; 0.900 before); median widths angle 0.149,
+  latency 0.102, ice 0.109, payload 0.209, torque 0.115 (before: 0.163, 0.075, 0.125,
+  0.225, 0.125); off the catalogue wrong 0 / 21, detected 0.619; the lab's wrong names 0,
+  false alarms 0, named 0.8 -- the last two parts as before; part ``first`` (no gain):
+  ``name_accuracy`` 0.933, wrong 0, Sobol false alarms 0 / 13, ``diagnose_s`` median 18.9 s
+  (max 47.6) for 150 trials (13.9 s on c56c97f).
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
