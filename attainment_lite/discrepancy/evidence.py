@@ -104,19 +104,21 @@ def hpd_interval(phi: np.ndarray, loglik: np.ndarray, credible: float) -> tuple[
     d = np.exp(np.asarray(loglik, float) - np.max(loglik))
     a, b, w = d[:-1], d[1:], np.diff(phi)
     low_end, high_end = np.minimum(a, b), np.maximum(a, b)
-    total = float(np.sum(0.5 * (a + b) * w))
+    cell = 0.5 * (a + b) * w  # each cell's trapezoid mass
+    total = float(cell.sum())
 
     def share_above(c: float) -> float:
         whole = low_end >= c
         part = ~whole & (high_end > c)
         frac = np.divide(high_end - c, high_end - low_end, out=np.zeros_like(w), where=part)
-        mass = np.where(whole, 0.5 * (a + b) * w, 0.0) + np.where(part, frac * w * 0.5 * (high_end + c), 0.0)
+        mass = np.where(whole, cell, 0.0) + np.where(part, frac * w * 0.5 * (high_end + c), 0.0)
         return float(mass.sum()) / total
 
-    if share_above(1.0 - 1e-12) >= credible:  # flat at its top: the whole plateau
-        c = 1.0 - 1e-12
+    top = 1.0 - 1e-12  # just below the density's maximum (1 after scaling)
+    if share_above(top) >= credible:  # flat at its top: the whole plateau
+        c = top
     else:
-        c = brentq(lambda level: share_above(level) - credible, 0.0, 1.0 - 1e-12, xtol=1e-12)
+        c = brentq(lambda level: share_above(level) - credible, 0.0, top, xtol=1e-12)
     cells = np.flatnonzero(high_end > c)
     first, last = cells[0], cells[-1]
 
