@@ -2,6 +2,7 @@
 
 A stand-in simulator makes the outcomes: a trial succeeds with probability
 ``sigmoid((20 − angle) / 3)`` and fails by sliding back on ice and by stalling off it; a
+success takes 5 s plus a tenth of a second a degree, times a seed's noise of about 2 %; a
 "robot" is the same stand-in with one thing changed.
 """
 
@@ -13,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.discrepancy.replay import replay_test, with_replay
+from attainment_lite.discrepancy.replay import replay_test, time_statistic, with_replay
 from attainment_lite.runs.designs import sobol_design
 from attainment_lite.runs.sweep import run_sweep
 from attainment_lite.space import AXES
@@ -27,6 +28,7 @@ class StandIn:
     reason_ice: str = "slid_back"
     reason_dry: str = "stalled"
     shift_where_kp_below: float | None = None  # the shift only where Kp < this, its opposite elsewhere
+    slower_on_ice: float = 0.0  # a success on ice takes this share longer (the successes unchanged)
 
     def __call__(self, ice, angle_deg, kp, ki, kd, seed, *, record=False):
         from attainment_lite.sim.trial import TrialResult
@@ -35,9 +37,11 @@ class StandIn:
         if self.shift_where_kp_below is not None and kp >= self.shift_where_kp_below:
             shift = -shift
         p = 1.0 / (1.0 + np.exp(-(20.0 + shift - angle_deg) / 3.0))
-        ok = bool(np.random.default_rng(seed).random() < p)
+        rng = np.random.default_rng(seed)
+        ok = bool(rng.random() < p)
         reason = "none" if ok else (self.reason_ice if ice else self.reason_dry)
-        return TrialResult(ok, reason, 5.0, 1.0, 1.0 if ok else 0.4, 0.0)
+        time_s = (5.0 + angle_deg / 10.0) * (1.0 + self.slower_on_ice * ice) * np.exp(0.02 * rng.normal())
+        return TrialResult(ok, reason, float(time_s), 1.0, 1.0 if ok else 0.4, 0.0)
 
 
 def _measured(robot: StandIn, n: int, seed: int) -> pd.DataFrame:
@@ -71,6 +75,30 @@ def test_reasons_that_differ_are_seen_only_when_the_reasons_are_compared():
     assert all(r["reasons"] and r["p_value"] < 0.01 for r in with_reasons), [r["p_value"] for r in with_reasons]
     p = np.array([r["p_value"] for r in success_only])  # success alone: uniform-ish, as under H0
     assert not any(r["reasons"] for r in success_only) and np.mean(p) > 0.25 and np.sum(p < 0.05) <= 2, p
+
+
+def test_a_robot_that_climbs_slower_on_ice_is_seen_by_the_times_alone():
+    robot = StandIn(slower_on_ice=0.02)  # as often successful; on ice about one seed's noise slower
+    with_times, without = [], []
+    for s in range(6):
+        measured = _measured(robot, 150, seed=s)
+        with_times.append(replay_test(measured, runner=StandIn(), n_boot=500, seed=s, n_jobs=1))
+        without.append(replay_test(measured, runner=StandIn(), n_boot=500, seed=s, n_jobs=1, use_times=False))
+    assert all(r["times"] and r["times_p"] < 0.01 and r["p_value"] < 0.05 for r in with_times), with_times
+    assert all(r["n_time_pairs"] > 20 for r in with_times)
+    p = np.array([r["p_value"] for r in without])
+    assert not any(r["times"] or r["times_p"] is not None for r in without) and np.mean(p) > 0.25, p
+
+
+def test_the_times_statistic_ranks_within_ice_and_dry_and_drops_ties():
+    d = np.array([0.0, 0.3, -0.1, 0.2, 0.0, 0.5, 0.4])
+    on_ice = np.array([False, False, False, False, True, True, True])
+    statistic, signs, keep = time_statistic(d, on_ice)
+    assert keep.tolist() == [False, True, True, True, False, True, True]
+    # dry: ranks 3, 1, 2 with signs +, −, + -> sum 4 over Σ R² = 14; ice: ranks 2, 1, both + -> 3 over 5
+    assert statistic(signs) == pytest.approx(4 ** 2 / 14 + 3 ** 2 / 5)
+    assert statistic(np.ones(5)) == pytest.approx(6 ** 2 / 14 + 3 ** 2 / 5)  # the largest any signs give
+    assert time_statistic(np.zeros(4), np.array([True, False, True, False])) is None
 
 
 def test_a_change_that_cancels_over_x_is_seen_by_the_cells():

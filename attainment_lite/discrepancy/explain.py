@@ -25,8 +25,8 @@ slip off sideways separate causes that success cannot), with doubt: each is the 
 1 − :data:`~attainment_lite.discrepancy.reasons.REASON_TRUST`, since the reason model's own
 error is not counted. The detection's emulator-based
 legs read success alone; where they see nothing, the measured points are replayed on the
-nominal simulator (:mod:`~attainment_lite.discrepancy.replay`), an exact test of success
-and reasons together that carries none of the emulators' error.
+nominal simulator (:mod:`~attainment_lite.discrepancy.replay`), an exact test of success,
+reasons and the successes' times together that carries none of the emulators' error.
 
 The verdict (:func:`explain`) names an effect only with a clear margin: strong
 evidence (log Bayes factor ≥ :data:`STRONG_LOG_BF`, i.e. a factor of 20) over the

@@ -15,7 +15,20 @@ back differs). Two statistics, each Σ (m − r)² / (m + r) over categories (m 
 replayed; a sum of discordant counts, as Stuart and Maxwell's): *pooled* over X (a change
 of success or of reasons anywhere), and *per cell* of ice × angle × Kp (the cells of
 :func:`~attainment_lite.discrepancy.detect.discrepancy_cells`: a change in one place that
-another place offsets); their p-values by the same sign flips, combined by Bonferroni.
+another place offsets). Where the trials log their times, a third: at the points where
+both the robot and its replay succeeded, the differences d of their log times are
+symmetric about zero under H0, so Wilcoxon's signed ranks, ranked within the trials on ice
+and within those off it, are summed in each group and the two sums' squares (over their
+variances) added (:func:`time_statistic`; pairs with d = 0, most of them on this
+simulator, carry no sign and are dropped). It sees a robot that climbs slower or faster
+with the same successes -- a longer ice patch slows only the trials on ice, which pooling
+them with the rest would dilute. Chosen on prototype cases of the benchmark's
+off-catalogue causes, seeds of their own (9100–9400, 2026-12-25), before the benchmark
+re-ran: at 300 trials of a longer ice patch the two groups gave p = 0.0002, ranks pooled
+over all pairs 0.005, per cell of ice × angle × Kp 0.004; a friction varying per run, which
+widens the times without shifting them, none of the three sees (a second replay per point
+would be needed: one replayed time cannot say which of the pair is the more variable).
+The legs' p-values come from the same sign flips and are combined by Bonferroni.
 
 When the replay is what saw the discrepancy, a name must answer it on the same terms
 (:func:`confirm_by_replay`): the simulator extended by the named effect is replayed at φ̂
@@ -30,6 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from ..runs.designs import points_design
 from ..runs.sweep import run_sweep
@@ -38,9 +52,9 @@ from ..validation import check_positive_int, check_seed
 from .detect import ANGLE_EDGES, KP_EDGES, DetectionResult, check_n_boot
 from .evidence import ALPHA
 from .reasons import REASONS, has_reasons, reason_codes
-from .times import extended_runner
+from .times import extended_runner, has_times
 
-__all__ = ["MAX_POINTS", "replay_test", "with_replay", "confirm_by_replay"]
+__all__ = ["MAX_POINTS", "replay_test", "time_statistic", "with_replay", "confirm_by_replay"]
 
 #: Measured points replayed at most (the test's cost, in simulated trials).
 MAX_POINTS = 200
@@ -73,8 +87,47 @@ def _sign_flip_p(D: np.ndarray, signs: np.ndarray) -> float:
     return float((1 + np.sum(replicates >= observed - 1e-9)) / (1 + len(signs)))
 
 
+def time_statistic(d: np.ndarray, on_ice: np.ndarray):
+    """The times' statistic as a function of the pairs' signs: Σ over ice and dry of (Σ s R)² / Σ R².
+
+    ``d``: measured minus replayed log time at the pairs that both succeeded; ``on_ice``:
+    whether each pair's point is on ice. Pairs with d = 0 are dropped; R are the ranks of |d|
+    within each group. Returns ``(statistic, signs, keep)``: ``statistic(S)`` for an array of
+    signs ``S`` (…, pairs kept), the observed signs, and the mask of pairs kept -- so a
+    sign-flip p-value is the share of random ``S`` whose statistic reaches
+    ``statistic(signs)``. None when no pair is kept.
+    """
+    keep = d != 0
+    d, on_ice = d[keep], np.asarray(on_ice, bool)[keep]
+    if not len(d):
+        return None
+    group = np.stack([~on_ice, on_ice], axis=1).astype(float)
+    ranks = np.zeros(len(d))
+    for g in (False, True):
+        ranks[on_ice == g] = stats.rankdata(np.abs(d[on_ice == g]))
+    variance = (ranks[:, None] ** 2 * group).sum(axis=0)
+    used = variance > 0
+
+    def statistic(S: np.ndarray) -> np.ndarray:
+        return np.sum(((S * ranks) @ group[:, used]) ** 2 / variance[used], axis=-1)
+
+    return statistic, np.sign(d), keep
+
+
+def _time_p(table: pd.DataFrame, replayed: pd.DataFrame, signs: np.ndarray) -> tuple[float, int]:
+    """The times' sign-flip p-value (``signs``: the replicates' signs over all pairs) and the pairs it read."""
+    both = table["success"].to_numpy(bool) & replayed["success"].to_numpy(bool)
+    d = np.log(table["time_s"].to_numpy(float)[both]) - np.log(replayed["time_s"].to_numpy(float)[both])
+    built = time_statistic(d, table["ice"].to_numpy(int)[both] == 1)
+    if built is None:
+        return 1.0, 0
+    statistic, observed, keep = built
+    S = signs[:, np.flatnonzero(both)[keep]]
+    return float((1 + np.sum(statistic(S) >= statistic(observed) - 1e-9)) / (1 + len(signs))), int(keep.sum())
+
+
 def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed: int = 0, n_jobs: int = 2,
-                max_points: int = MAX_POINTS, use_reasons: bool | None = None) -> dict:
+                max_points: int = MAX_POINTS, use_reasons: bool | None = None, use_times: bool | None = None) -> dict:
     """Exact test of "the robot is the nominal simulator" by replaying its points (see the module docstring).
 
     Parameters
@@ -86,19 +139,24 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
     seed, n_jobs : the replay's seeds and the subset drawn, and the sweep's workers
     max_points : measured points replayed at most
     use_reasons : compare failure reasons too (default: when the table has a ``failure_reason`` column)
+    use_times : compare the successes' trial times too (default: when the table logs them,
+        :func:`~attainment_lite.discrepancy.times.has_times`)
 
     Returns
     -------
     dict
-        ``p_value`` (Bonferroni of the two), ``pooled_p`` and ``cells_p``, ``n_points``
-        replayed, ``measured_counts`` and ``replayed_counts`` per category, ``reasons`` (whether
-        reasons were compared).
+        ``p_value`` (Bonferroni of the legs), ``pooled_p`` and ``cells_p``, ``times_p`` (None
+        when times were not compared) and ``n_time_pairs`` (pairs of successes whose times
+        differ), ``n_points`` replayed, ``measured_counts`` and ``replayed_counts`` per
+        category, ``reasons`` and ``times`` (whether they were compared).
     """
     n_boot = check_n_boot(n_boot)
     check_positive_int(max_points, "max_points")
     rng = np.random.default_rng(check_seed(seed))
     if use_reasons is None:
         use_reasons = has_reasons(measured)
+    if use_times is None:
+        use_times = has_times(measured)
     table = measured
     if len(table) > max_points:
         table = table.iloc[np.sort(rng.choice(len(table), max_points, replace=False))]
@@ -113,11 +171,17 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
     D_cells = (D[:, None, :] * (cells[:, None] == cell_ids)[..., None]).reshape(len(D), -1)
     signs = rng.choice([-1.0, 1.0], size=(n_boot, len(D)))
     pooled_p, cells_p = _sign_flip_p(D, signs), _sign_flip_p(D_cells, signs)
+    legs = [pooled_p, cells_p]
+    times_p, n_time_pairs = None, 0
+    if use_times:
+        times_p, n_time_pairs = _time_p(table, replayed, signs)
+        legs.append(times_p)
     name = lambda k: "success" if k < 0 else (REASONS[k] if use_reasons else "failure")  # noqa: E731
     count = lambda c: {name(int(k)): int(np.sum(c == k)) for k in labels}  # noqa: E731
-    return {"p_value": min(1.0, 2 * min(pooled_p, cells_p)), "pooled_p": pooled_p, "cells_p": cells_p,
+    return {"p_value": min(1.0, len(legs) * min(legs)), "pooled_p": pooled_p, "cells_p": cells_p,
+            "times_p": times_p, "n_time_pairs": n_time_pairs,
             "n_points": int(len(table)), "measured_counts": count(mine), "replayed_counts": count(theirs),
-            "reasons": bool(use_reasons)}
+            "reasons": bool(use_reasons), "times": bool(use_times)}
 
 
 def with_replay(detection: dict, replay: dict | None) -> DetectionResult:
@@ -136,7 +200,9 @@ def confirm_by_replay(measured: pd.DataFrame, effect: str, phis, *, runner=None,
     """Whether the simulator extended by ``effect`` replays the measured outcomes at some φ of ``phis``.
 
     The replay test of the module, with the extended simulator in the nominal one's place,
-    at each φ in turn until one agrees (p ≥ α; the rest could not withdraw the name then).
+    at each φ in turn until one agrees (p ≥ α; the rest could not withdraw the name then);
+    on success and reasons only: the name's times are :func:`~attainment_lite.discrepancy.times.time_check`'s
+    to read, whose rule allows for a φ̂ a little off (times shift with φ).
     The test is exact at the true φ, and φ̂ is an estimate, so a name is withdrawn only when
     every φ of its interval disagrees. ``runner``: callable(effect, φ) -> trial runner
     (default :func:`~attainment_lite.discrepancy.times.extended_runner`).
@@ -147,7 +213,7 @@ def confirm_by_replay(measured: pd.DataFrame, effect: str, phis, *, runner=None,
     p_values = {}
     for k, phi in enumerate(phis):
         result = replay_test(measured, runner=make(effect, phi), n_boot=n_boot, seed=seed + k, n_jobs=n_jobs,
-                             max_points=max_points)
+                             max_points=max_points, use_times=False)
         p_values[f"{float(phi):.6g}"] = result["p_value"]
         if result["p_value"] >= ALPHA:
             break

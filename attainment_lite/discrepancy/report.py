@@ -18,8 +18,8 @@ the predictive check, φ refitted per replicate, when a discrepancy was detected
 "other" explanation (:mod:`~attainment_lite.discrepancy.other`) over nominal, null when not
 computed. ``detection.replay`` is null unless the measured points were replayed on the
 nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_value``,
-``pooled_p``, ``cells_p``, ``n_points``, ``measured_counts``, ``replayed_counts``,
-``reasons``); ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
+``pooled_p``, ``cells_p``, ``times_p``, ``n_time_pairs``, ``n_points``, ``measured_counts``,
+``replayed_counts``, ``reasons``, ``times``); ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
 is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``decided``, ``p_values``,
 ``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``replay_check`` is null unless
 a name was given where the replay had detected the discrepancy, or the failure reasons'
@@ -91,7 +91,10 @@ def report_text(report: dict) -> str:
         shown = lambda c: ", ".join(f"{k} {v}" for k, v in c.items())  # noqa: E731
         lines.append(f"  replayed on the nominal simulator at {replayed['n_points']} measured points: p = "
                      f"{replayed['p_value']:.3g} (measured: {shown(replayed['measured_counts'])}; replayed: "
-                     f"{shown(replayed['replayed_counts'])})")
+                     f"{shown(replayed['replayed_counts'])}"
+                     + ("" if replayed.get("times_p") is None else
+                        f"; the successes' times: p = {replayed['times_p']:.3g} over {replayed['n_time_pairs']} "
+                        "pairs that differ") + ")")
     for row in wrong.head(5).itertuples():
         lines.append(f"  where: {'ice' if row.ice else 'no ice'}, angle {row.angle_deg}°, Kp {row.kp}: "
                      f"measured {row.measured_rate:.2f} ({row.measured_low:.2f}–{row.measured_high:.2f}) "
