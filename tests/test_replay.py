@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.discrepancy.replay import replay_test, time_statistic, with_replay
+from attainment_lite.discrepancy.replay import replay_test, time_resolution, time_statistic, with_replay
 from attainment_lite.runs.designs import sobol_design
 from attainment_lite.runs.sweep import run_sweep
 from attainment_lite.space import AXES
@@ -29,6 +29,7 @@ class StandIn:
     reason_dry: str = "stalled"
     shift_where_kp_below: float | None = None  # the shift only where Kp < this, its opposite elsewhere
     slower_on_ice: float = 0.0  # a success on ice takes this share longer (the successes unchanged)
+    fixed_time_s: float | None = None  # every success takes exactly this long (a simulator's time step)
 
     def __call__(self, ice, angle_deg, kp, ki, kd, seed, *, record=False):
         from attainment_lite.sim.trial import TrialResult
@@ -41,6 +42,8 @@ class StandIn:
         ok = bool(rng.random() < p)
         reason = "none" if ok else (self.reason_ice if ice else self.reason_dry)
         time_s = (5.0 + angle_deg / 10.0) * (1.0 + self.slower_on_ice * ice) * np.exp(0.02 * rng.normal())
+        if self.fixed_time_s is not None:
+            time_s = self.fixed_time_s
         return TrialResult(ok, reason, float(time_s), 1.0, 1.0 if ok else 0.4, 0.0)
 
 
@@ -99,6 +102,17 @@ def test_the_times_statistic_ranks_within_ice_and_dry_and_drops_ties():
     assert statistic(signs) == pytest.approx(4 ** 2 / 14 + 3 ** 2 / 5)
     assert statistic(np.ones(5)) == pytest.approx(6 ** 2 / 14 + 3 ** 2 / 5)  # the largest any signs give
     assert time_statistic(np.zeros(4), np.array([True, False, True, False])) is None
+
+
+def test_a_log_that_rounds_its_times_is_compared_at_its_own_resolution():
+    robot = StandIn(fixed_time_s=191 / 24)  # 7.958333… s, as the simulator's time step writes it
+    measured = _measured(robot, 120, seed=2)
+    written = measured.assign(time_s=measured["time_s"].round(2))  # the lab's log: 7.96 s
+    result = replay_test(written, runner=robot, n_boot=500, seed=0, n_jobs=1)
+    assert result["time_resolution_s"] == pytest.approx(0.01)
+    assert result["n_time_pairs"] == 0 and result["times_p"] == 1.0, result
+    assert time_resolution([7.958333333, 7.0]) is None and time_resolution([7.5, 8.0, 12.25]) == pytest.approx(0.01)
+    assert time_resolution([7.0, 12.0]) == 1.0
 
 
 def test_a_change_that_cancels_over_x_is_seen_by_the_cells():

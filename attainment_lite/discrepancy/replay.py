@@ -20,7 +20,8 @@ both the robot and its replay succeeded, the differences d of their log times ar
 symmetric about zero under H0, so Wilcoxon's signed ranks, ranked within the trials on ice
 and within those off it, are summed in each group and the two sums' squares (over their
 variances) added (:func:`time_statistic`; pairs with d = 0, most of them on this
-simulator, carry no sign and are dropped). It sees a robot that climbs slower or faster
+simulator, carry no sign and are dropped; a log that writes its times to 0.01 s is
+compared with replayed times rounded to 0.01 s, :func:`time_resolution`). It sees a robot that climbs slower or faster
 with the same successes -- a longer ice patch slows only the trials on ice, which pooling
 them with the rest would dilute. Chosen on prototype cases of the benchmark's
 off-catalogue causes, seeds of their own (9100–9400, 2026-12-25), before the benchmark
@@ -54,7 +55,7 @@ from .evidence import ALPHA
 from .reasons import REASONS, has_reasons, reason_codes
 from .times import extended_runner, has_times
 
-__all__ = ["MAX_POINTS", "replay_test", "time_statistic", "with_replay", "confirm_by_replay"]
+__all__ = ["MAX_POINTS", "replay_test", "time_resolution", "time_statistic", "with_replay", "confirm_by_replay"]
 
 #: Measured points replayed at most (the test's cost, in simulated trials).
 MAX_POINTS = 200
@@ -114,16 +115,35 @@ def time_statistic(d: np.ndarray, on_ice: np.ndarray):
     return statistic, np.sign(d), keep
 
 
-def _time_p(table: pd.DataFrame, replayed: pd.DataFrame, signs: np.ndarray) -> tuple[float, int]:
-    """The times' sign-flip p-value (``signs``: the replicates' signs over all pairs) and the pairs it read."""
+def time_resolution(times) -> float | None:
+    """The decimal step a log's times are written to (1, 0.1, …, 1e-6 s), or None when finer.
+
+    A lab that writes 7.96 s for the simulator's 7.958 s would otherwise differ from every
+    replay by its rounding, one sign per value: the replayed times are rounded to the same
+    step before they are compared (the measured ones are never changed).
+    """
+    times = np.asarray(times, float)
+    for k in range(7):
+        step = 10.0 ** -k
+        if np.all(np.abs(times / step - np.round(times / step)) < 1e-6):
+            return step
+    return None
+
+
+def _time_p(table: pd.DataFrame, replayed: pd.DataFrame, signs: np.ndarray) -> tuple[float, int, float | None]:
+    """The times' sign-flip p-value (``signs``: the replicates' signs over all pairs), the pairs it read, the log's step."""
     both = table["success"].to_numpy(bool) & replayed["success"].to_numpy(bool)
-    d = np.log(table["time_s"].to_numpy(float)[both]) - np.log(replayed["time_s"].to_numpy(float)[both])
-    built = time_statistic(d, table["ice"].to_numpy(int)[both] == 1)
+    mine, theirs = table["time_s"].to_numpy(float)[both], replayed["time_s"].to_numpy(float)[both]
+    step = time_resolution(table.loc[table["success"].to_numpy(bool), "time_s"])
+    if step is not None:
+        theirs = np.maximum(np.round(theirs / step) * step, step)
+    built = time_statistic(np.log(mine) - np.log(theirs), table["ice"].to_numpy(int)[both] == 1)
     if built is None:
-        return 1.0, 0
+        return 1.0, 0, step
     statistic, observed, keep = built
     S = signs[:, np.flatnonzero(both)[keep]]
-    return float((1 + np.sum(statistic(S) >= statistic(observed) - 1e-9)) / (1 + len(signs))), int(keep.sum())
+    p = float((1 + np.sum(statistic(S) >= statistic(observed) - 1e-9)) / (1 + len(signs)))
+    return p, int(keep.sum()), step
 
 
 def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed: int = 0, n_jobs: int = 2,
@@ -146,8 +166,9 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
     -------
     dict
         ``p_value`` (Bonferroni of the legs), ``pooled_p`` and ``cells_p``, ``times_p`` (None
-        when times were not compared) and ``n_time_pairs`` (pairs of successes whose times
-        differ), ``n_points`` replayed, ``measured_counts`` and ``replayed_counts`` per
+        when times were not compared), ``n_time_pairs`` (pairs of successes whose times
+        differ) and ``time_resolution_s`` (the step the log writes its times to, the replayed
+        ones rounded to it, :func:`time_resolution`; None when finer), ``n_points`` replayed, ``measured_counts`` and ``replayed_counts`` per
         category, ``reasons`` and ``times`` (whether they were compared).
     """
     n_boot = check_n_boot(n_boot)
@@ -172,14 +193,14 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
     signs = rng.choice([-1.0, 1.0], size=(n_boot, len(D)))
     pooled_p, cells_p = _sign_flip_p(D, signs), _sign_flip_p(D_cells, signs)
     legs = [pooled_p, cells_p]
-    times_p, n_time_pairs = None, 0
+    times_p, n_time_pairs, resolution = None, 0, None
     if use_times:
-        times_p, n_time_pairs = _time_p(table, replayed, signs)
+        times_p, n_time_pairs, resolution = _time_p(table, replayed, signs)
         legs.append(times_p)
     name = lambda k: "success" if k < 0 else (REASONS[k] if use_reasons else "failure")  # noqa: E731
     count = lambda c: {name(int(k)): int(np.sum(c == k)) for k in labels}  # noqa: E731
     return {"p_value": min(1.0, len(legs) * min(legs)), "pooled_p": pooled_p, "cells_p": cells_p,
-            "times_p": times_p, "n_time_pairs": n_time_pairs,
+            "times_p": times_p, "n_time_pairs": n_time_pairs, "time_resolution_s": resolution,
             "n_points": int(len(table)), "measured_counts": count(mine), "replayed_counts": count(theirs),
             "reasons": bool(use_reasons), "times": bool(use_times)}
 
