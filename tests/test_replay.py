@@ -134,6 +134,8 @@ def test_many_trials_are_replayed_on_a_subset_and_the_legs_combine_by_bonferroni
         replay_test(_measured(StandIn(), 20, seed=4), runner=StandIn(), max_points=0)
     with pytest.raises(ValueError, match="n_boot"):
         replay_test(_measured(StandIn(), 20, seed=4), runner=StandIn(), n_boot=10)
+    with pytest.raises(ValueError, match="use_times.*time_s"):
+        replay_test(_measured(StandIn(), 20, seed=4).drop(columns="time_s"), runner=StandIn(), use_times=True)
 
 
 def test_a_name_is_confirmed_by_replaying_it_and_withdrawn_when_no_phi_replays_the_outcomes():

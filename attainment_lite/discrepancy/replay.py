@@ -21,9 +21,9 @@ symmetric about zero under H0, so Wilcoxon's signed ranks, ranked within the tri
 and within those off it, are summed in each group and the two sums' squares (over their
 variances) added (:func:`time_statistic`; pairs with d = 0, most of them on this
 simulator, carry no sign and are dropped; a log that writes its times to 0.01 s is
-compared with replayed times rounded to 0.01 s, :func:`time_resolution`). It sees a robot that climbs slower or faster
-with the same successes -- a longer ice patch slows only the trials on ice, which pooling
-them with the rest would dilute. Chosen on prototype cases of the benchmark's
+compared with replayed times rounded to 0.01 s, :func:`time_resolution`). It sees a
+robot that climbs slower or faster with the same successes -- a longer ice patch slows
+only the trials on ice, which pooling them with the rest would dilute. Chosen on prototype cases of the benchmark's
 off-catalogue causes, seeds of their own (9100–9400, 2026-12-25), before the benchmark
 re-ran: at 300 trials of a longer ice patch the two groups gave p = 0.0002, ranks pooled
 over all pairs 0.005, per cell of ice × angle × Kp 0.004; a friction varying per run, which
@@ -168,8 +168,9 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
         ``p_value`` (Bonferroni of the legs), ``pooled_p`` and ``cells_p``, ``times_p`` (None
         when times were not compared), ``n_time_pairs`` (pairs of successes whose times
         differ) and ``time_resolution_s`` (the step the log writes its times to, the replayed
-        ones rounded to it, :func:`time_resolution`; None when finer), ``n_points`` replayed, ``measured_counts`` and ``replayed_counts`` per
-        category, ``reasons`` and ``times`` (whether they were compared).
+        ones rounded to it, :func:`time_resolution`; None when finer), ``n_points`` replayed,
+        ``measured_counts`` and ``replayed_counts`` per category, ``reasons`` and ``times``
+        (whether they were compared).
     """
     n_boot = check_n_boot(n_boot)
     check_positive_int(max_points, "max_points")
@@ -178,6 +179,8 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
         use_reasons = has_reasons(measured)
     if use_times is None:
         use_times = has_times(measured)
+    elif use_times and not has_times(measured):
+        raise ValueError("use_times: the measured trials need a 'time_s' column with a positive time for every success")
     table = measured
     if len(table) > max_points:
         table = table.iloc[np.sort(rng.choice(len(table), max_points, replace=False))]
