@@ -262,9 +262,15 @@ def _sizes(emulators) -> dict:
         by_n[case.n].append((verdict_label(_diagnose(measured, emulators)), case.effect))
     for n, named in sorted(by_n.items()):
         out.update(_name_figures(named, f"_n{n}"))
+    return {**out, **_sizes_off_catalogue(emulators)}
+
+
+def _sizes_off_catalogue(emulators) -> dict:
+    """The part ``sizes``' causes off the catalogue alone (seven cases of 600 trials; a part of its own to re-run cheaply)."""
     off = defaultdict(list)
     for cause, n, measured in trust_cases.size_off_catalogue_cases()[: 2 if QUICK else None]:
         off[n].append((cause, verdict_label(_diagnose(measured, emulators))))
+    out = {}
     for n, rows in sorted(off.items()):
         out.update(_off_figures(rows, f"_n{n}"))
     return out
@@ -315,16 +321,19 @@ def _information(emulators) -> dict:
             "width_target_attainable": {e: bound[e]["joint"] <= target[e] for e in bound}}
 
 
-#: The parts, in order; ``ATTAINMENT_BENCH_PARTS=false_alarms,naming`` runs some of them.
+#: The parts, in order; ``ATTAINMENT_BENCH_PARTS=false_alarms,naming`` runs some of them (by default all
+#: but ``sizes_off_catalogue``, which ``sizes`` holds).
 PARTS = {"first": _first_part, "false_alarms": _false_alarms, "naming": _naming_and_coverage,
-         "off_catalogue": _off_catalogue, "lab": _lab, "sizes": _sizes, "timing": _timing, "information": _information}
+         "off_catalogue": _off_catalogue, "lab": _lab, "sizes": _sizes, "timing": _timing, "information": _information,
+         "sizes_off_catalogue": _sizes_off_catalogue}
 
 
 def run() -> dict:
     t0 = time.perf_counter()
     emulators = load_emulators()
     figures = {"emulator_load_s": time.perf_counter() - t0, "quick": QUICK}
-    wanted = os.environ.get("ATTAINMENT_BENCH_PARTS", ",".join(PARTS)).split(",")
+    default = [name for name in PARTS if name != "sizes_off_catalogue"]  # inside ``sizes`` already
+    wanted = os.environ.get("ATTAINMENT_BENCH_PARTS", ",".join(default)).split(",")
     unknown = [w for w in wanted if w not in PARTS]
     if unknown:
         raise ValueError(f"ATTAINMENT_BENCH_PARTS names unknown part(s) {unknown}; known: {list(PARTS)}")
