@@ -33,6 +33,14 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   false alarms 0, named 0.8 -- the last two parts as before; part ``first`` (no gain):
   ``name_accuracy`` 0.933, wrong 0, Sobol false alarms 0 / 13, ``diagnose_s`` median 18.9 s
   (max 47.6) for 150 trials (13.9 s on c56c97f).
+- re-run after the replay gained the successes' times as a third exact leg (646597a,
+  2026-12-25; parts ``off_catalogue`` and ``lab``, beside other work): off the catalogue
+  wrong 0 / 21, detected 0.810 (0.619 before): ``unexplained`` 12, ``ambiguous`` 5,
+  ``no_discrepancy`` 4 (before 8, 5, 8) -- the four the friction varying per run in 3 of 3,
+  as the prototype said, and a longer ice patch in 1 of 3 (2 ``unexplained``); the lab's wrong names 0, named 0.8,
+  false alarms 1 / 10 (0 / 10 before; that nominal case's times leg gave p = 0.0015, 0.0135
+  after Bonferroni -- an exact test's false alarm; on 21 fresh nominal sets of the lab's
+  design the times leg alone gave p < 0.05 in 2, mean p 0.46).
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;

@@ -18,8 +18,9 @@ the predictive check, φ refitted per replicate, when a discrepancy was detected
 "other" explanation (:mod:`~attainment_lite.discrepancy.other`) over nominal, null when not
 computed. ``detection.replay`` is null unless the measured points were replayed on the
 nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_value``,
-``pooled_p``, ``cells_p``, ``times_p``, ``n_time_pairs``, ``n_points``, ``measured_counts``,
-``replayed_counts``, ``reasons``, ``times``); ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
+``pooled_p``, ``cells_p``, ``times_p``, ``n_time_pairs``, ``time_resolution_s``, ``n_points``,
+``measured_counts``, ``replayed_counts``, ``reasons``, ``times``); ``detection.p_value`` then
+bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
 is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``decided``, ``p_values``,
 ``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``replay_check`` is null unless
 a name was given where the replay had detected the discrepancy, or the failure reasons'
