@@ -198,8 +198,16 @@ def _gain_figures(named: list[dict]) -> dict:
 
 
 def _false_alarms(emulators) -> dict:
+    """False alarms on disjoint random sets of fresh nominal trials, per n (``ATTAINMENT_BENCH_FALSE_ALARM_N=150,300``: some n only)."""
     out = {}
     sets = trust_cases.false_alarm_sets(trust_cases.nominal_pool())
+    only = os.environ.get("ATTAINMENT_BENCH_FALSE_ALARM_N")
+    if only:
+        wanted = [int(n) for n in only.split(",")]
+        unknown = sorted(set(wanted) - set(sets))
+        if unknown:
+            raise ValueError(f"ATTAINMENT_BENCH_FALSE_ALARM_N names n {unknown}; the sets have n of {sorted(sets)}")
+        sets = {n: sets[n] for n in wanted}
     for n, group in sets.items():
         group = group[:4] if QUICK else group
         alarms = [_diagnose(s, emulators)["verdict"] != "no_discrepancy" for s in group]
