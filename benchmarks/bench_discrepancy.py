@@ -40,7 +40,10 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   as the prototype said, and a longer ice patch in 1 of 3 (2 ``unexplained``); the lab's wrong names 0, named 0.8,
   false alarms 1 / 10 (0 / 10 before; that nominal case's times leg gave p = 0.0015, 0.0135
   after Bonferroni -- an exact test's false alarm; on 21 fresh nominal sets of the lab's
-  design the times leg alone gave p < 0.05 in 2, mean p 0.46).
+  design the times leg alone gave p < 0.05 in 2, mean p 0.46); part ``sizes_off_catalogue``
+  (098adbb, the same diagnosis): wrong 0 / 7 at n = 600, the longer ice patch now
+  ``unexplained`` (``no_discrepancy`` before), only the friction varying per run unseen
+  (``unexplained`` 5, ``ambiguous`` 1, ``no_discrepancy`` 1).
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
