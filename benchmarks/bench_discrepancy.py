@@ -43,7 +43,9 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   design the times leg alone gave p < 0.05 in 2, mean p 0.46); part ``sizes_off_catalogue``
   (098adbb, the same diagnosis): wrong 0 / 7 at n = 600, the longer ice patch now
   ``unexplained`` (``no_discrepancy`` before), only the friction varying per run unseen
-  (``unexplained`` 5, ``ambiguous`` 1, ``no_discrepancy`` 1).
+  (``unexplained`` 5, ``ambiguous`` 1, ``no_discrepancy`` 1); part ``false_alarms`` at n = 150
+  only (``ATTAINMENT_BENCH_FALSE_ALARM_N=150``, abbaabb): 1 / 40 = 0.025 (Wilson upper 0.129),
+  as before the times leg; n = 300 and 600 not re-run.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
