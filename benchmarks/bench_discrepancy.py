@@ -36,9 +36,9 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
 - re-run after the replay gained the successes' times as a third exact leg (646597a,
   2026-12-25; parts ``off_catalogue`` and ``lab``, beside other work): off the catalogue
   wrong 0 / 21, detected 0.810 (0.619 before): ``unexplained`` 12, ``ambiguous`` 5,
-  ``no_discrepancy`` 4 (before 8, 5, 8) -- the four the friction varying per run in 3 of 3,
-  as the prototype said, and a longer ice patch in 1 of 3 (2 ``unexplained``); the lab's wrong names 0, named 0.8,
-  false alarms 1 / 10 (0 / 10 before; that nominal case's times leg gave p = 0.0015, 0.0135
+  ``no_discrepancy`` 4 (before 8, 5, 8) -- the four: the friction varying per run in 3 of 3,
+  as the prototype said, and a longer ice patch in 1 of 3 (2 ``unexplained``); the lab's
+  wrong names 0, named 0.8, false alarms 1 / 10 (0 / 10 before; that nominal case's times leg gave p = 0.0015, 0.0135
   after Bonferroni -- an exact test's false alarm; on 21 fresh nominal sets of the lab's
   design the times leg alone gave p < 0.05 in 2, mean p 0.46); part ``sizes_off_catalogue``
   (098adbb, the same diagnosis): wrong 0 / 7 at n = 600, the longer ice patch now
@@ -208,10 +208,11 @@ def _false_alarms(emulators) -> dict:
     sets = trust_cases.false_alarm_sets(trust_cases.nominal_pool())
     only = os.environ.get("ATTAINMENT_BENCH_FALSE_ALARM_N")
     if only:
-        wanted = [int(n) for n in only.split(",")]
-        unknown = sorted(set(wanted) - set(sets))
+        wanted = [w.strip() for w in only.split(",")]
+        unknown = [w for w in wanted if not w.isdigit() or int(w) not in sets]
         if unknown:
-            raise ValueError(f"ATTAINMENT_BENCH_FALSE_ALARM_N names n {unknown}; the sets have n of {sorted(sets)}")
+            raise ValueError(f"ATTAINMENT_BENCH_FALSE_ALARM_N names {unknown}; expected comma-separated n of {sorted(sets)}")
+        wanted = [int(w) for w in wanted]
         sets = {n: sets[n] for n in wanted}
     for n, group in sets.items():
         group = group[:4] if QUICK else group
