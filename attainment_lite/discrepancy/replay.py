@@ -84,8 +84,12 @@ def _sign_flip_p(D: np.ndarray, signs: np.ndarray) -> float:
     """P(T* ≥ T) under within-pair swaps; D: (pairs, categories) of measured minus replayed indicators."""
     total = np.abs(D).sum(axis=0)  # discordant pairs touching each category: invariant under swaps
     observed = _statistic(D.sum(axis=0), total)
-    replicates = _statistic(signs @ D, total)
-    return float((1 + np.sum(replicates >= observed - 1e-9)) / (1 + len(signs)))
+    return _sign_flip_share(_statistic(signs @ D, total), observed)
+
+
+def _sign_flip_share(replicates: np.ndarray, observed: float) -> float:
+    """The sign-flip p-value: (1 + replicates reaching the observed statistic) / (1 + replicates)."""
+    return float((1 + np.sum(replicates >= observed - 1e-9)) / (1 + len(replicates)))
 
 
 def time_statistic(d: np.ndarray, on_ice: np.ndarray):
@@ -142,8 +146,7 @@ def _time_p(table: pd.DataFrame, replayed: pd.DataFrame, signs: np.ndarray) -> t
         return 1.0, 0, step
     statistic, observed, keep = built
     S = signs[:, np.flatnonzero(both)[keep]]
-    p = float((1 + np.sum(statistic(S) >= statistic(observed) - 1e-9)) / (1 + len(signs)))
-    return p, int(keep.sum()), step
+    return _sign_flip_share(statistic(S), statistic(observed)), int(keep.sum()), step
 
 
 def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed: int = 0, n_jobs: int = 2,
