@@ -3,7 +3,9 @@
 A stand-in simulator makes the outcomes: a trial succeeds with probability
 ``sigmoid((20 − angle) / 3)`` and fails by sliding back on ice and by stalling off it; a
 success takes 5 s plus a tenth of a second a degree, times a seed's noise of about 2 %; a
-"robot" is the same stand-in with one thing changed.
+"robot" is the same stand-in with one thing changed. A sharp stand-in (a boundary 0.3° wide)
+is nearly fixed at a point, as the real simulator is; a robot whose boundary moves from run
+to run (a friction varying per run) scatters about it.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.discrepancy.replay import replay_test, time_resolution, time_statistic, with_replay
+from attainment_lite.discrepancy.replay import odd_one_out, replay_test, time_resolution, time_statistic, with_replay
 from attainment_lite.runs.designs import sobol_design
 from attainment_lite.runs.sweep import run_sweep
 from attainment_lite.space import AXES
@@ -30,6 +32,9 @@ class StandIn:
     shift_where_kp_below: float | None = None  # the shift only where Kp < this, its opposite elsewhere
     slower_on_ice: float = 0.0  # a success on ice takes this share longer (the successes unchanged)
     fixed_time_s: float | None = None  # every success takes exactly this long (a simulator's time step)
+    scale_deg: float = 3.0  # the boundary's width
+    jitter_deg: float = 0.0  # the boundary moves by a uniform draw of ± this in every run
+
 
     def __call__(self, ice, angle_deg, kp, ki, kd, seed, *, record=False):
         from attainment_lite.sim.trial import TrialResult
@@ -37,8 +42,10 @@ class StandIn:
         shift = self.shift_deg
         if self.shift_where_kp_below is not None and kp >= self.shift_where_kp_below:
             shift = -shift
-        p = 1.0 / (1.0 + np.exp(-(20.0 + shift - angle_deg) / 3.0))
         rng = np.random.default_rng(seed)
+        if self.jitter_deg:
+            shift += rng.uniform(-self.jitter_deg, self.jitter_deg)
+        p = 1.0 / (1.0 + np.exp(-(20.0 + shift - angle_deg) / self.scale_deg))
         ok = bool(rng.random() < p)
         reason = "none" if ok else (self.reason_ice if ice else self.reason_dry)
         time_s = (5.0 + angle_deg / 10.0) * (1.0 + self.slower_on_ice * ice) * np.exp(0.02 * rng.normal())
@@ -91,6 +98,34 @@ def test_a_robot_that_climbs_slower_on_ice_is_seen_by_the_times_alone():
     assert all(r["n_time_pairs"] > 20 for r in with_times)
     p = np.array([r["p_value"] for r in without])
     assert not any(r["times"] or r["times_p"] is not None for r in without) and np.mean(p) > 0.25, p
+
+
+def test_a_robot_whose_outcomes_scatter_more_is_seen_by_the_scatter_leg():
+    sharp = StandIn(scale_deg=0.3)  # the simulator: nearly fixed at a point
+    robot = StandIn(scale_deg=0.3, jitter_deg=4.0)  # the same boundary on average, moved in every run
+    kwargs = dict(runner=sharp, n_boot=500, n_jobs=1, use_times=False)
+    with_scatter, without = [], []
+    for s in range(6):
+        measured = _measured(robot, 200, seed=s)
+        with_scatter.append(replay_test(measured, seed=s, **kwargs))
+        without.append(replay_test(measured, seed=s, scatter=False, **kwargs))
+    assert all(r["scatter_p"] < 0.02 and r["scatter_p"] < min(r["pooled_p"], r["cells_p"]) and r["p_value"] < 0.05
+               for r in with_scatter), with_scatter
+    assert all(r["odd_counts"]["measured"] > r["odd_counts"]["replay"] + r["odd_counts"]["second_replay"]
+               for r in with_scatter), [r["odd_counts"] for r in with_scatter]
+    # one replay: the rates agree, the cells see some (p 0.02–0.54 here); the second replay sees it better
+    assert not any(r["scatter_p"] is not None or r["odd_counts"] is not None for r in without)
+    assert all(a["p_value"] < b["p_value"] for a, b in zip(with_scatter, without)), \
+        [(a["p_value"], b["p_value"]) for a, b in zip(with_scatter, without)]
+    nominal = [replay_test(_measured(sharp, 200, seed=10 + s), seed=s, **kwargs)["scatter_p"] for s in range(6)]
+    assert sum(p < 0.05 for p in nominal) <= 1, nominal
+
+
+def test_the_odd_one_out_is_the_draw_that_differs_from_two_that_agree():
+    codes = np.array([[-1, 0, 0], [0, -1, 0], [-1, -1, -1], [0, 1, 2], [3, 3, 1]])
+    assert odd_one_out(codes).tolist() == [[1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 0, 0], [0, 0, 1]]
+    with pytest.raises(ValueError, match="codes.*points, 3"):
+        odd_one_out(np.zeros((4, 2)))
 
 
 def test_the_times_statistic_ranks_within_ice_and_dry_and_drops_ties():

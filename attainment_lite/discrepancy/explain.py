@@ -26,7 +26,8 @@ slip off sideways separate causes that success cannot), with doubt: each is the 
 error is not counted. The detection's emulator-based
 legs read success alone; where they see nothing, the measured points are replayed on the
 nominal simulator (:mod:`~attainment_lite.discrepancy.replay`), an exact test of success,
-reasons and the successes' times together that carries none of the emulators' error.
+reasons and the successes' times together, and -- replayed twice -- of whether the robot's
+outcomes scatter more than the simulator's, that carries none of the emulators' error.
 
 The verdict (:func:`explain`) names an effect only with a clear margin: strong
 evidence (log Bayes factor ≥ :data:`STRONG_LOG_BF`, i.e. a factor of 20) over the
@@ -222,8 +223,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     replay : bool, default True
         When the emulator-based legs do not already detect a discrepancy, replay the measured
         points on the nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`):
-        an exact third leg of the detection, with none of the emulators' error (one simulated
-        trial per point, at most :data:`~attainment_lite.discrepancy.replay.MAX_POINTS`). Pass
+        an exact third leg of the detection, with none of the emulators' error (two simulated
+        trials per point, at most :data:`~attainment_lite.discrepancy.replay.MAX_POINTS` points). Pass
         False where the emulators are not of the simulator that ``run_sweep`` runs (a test's
         stand-ins) or the outcomes were drawn from the emulators themselves.
         When the replay is what detected the discrepancy, a name must also replay the measured

@@ -31,13 +31,29 @@ widens the times without shifting them, none of the three sees (a second replay 
 would be needed: one replayed time cannot say which of the pair is the more variable).
 The legs' p-values come from the same sign flips and are combined by Bonferroni.
 
+A fourth leg, the *scatter*, replays every point a second time (a second seed). Under H0
+the three outcomes at a point -- the robot's and two replays' -- are exchangeable, so the
+robot's is the odd one out (the two others agree, it differs) no more often than either
+replay's: a permutation that draws at random which of the three is "the robot's" at each
+point is exact (:func:`odd_one_out`). It sees a robot whose outcomes *scatter* more than
+the simulator's without moving their rate, which no pair of (measured, replayed) can: this
+simulator's outcome at a point is nearly fixed (two replays agree at 97–99 % of points), and
+a friction that varies more from run to run makes the robot succeed at some points where it
+fails at their neighbours. Chosen on prototype cases with seeds of their own (9600–9810,
+2026-12-25), before the benchmark ran it: a friction varying per run (spread 0.40 for the
+nominal 0.05) on random points gave p ≤ 0.0005 in 3 of 3 cases at 150 trials and 2 of 2 at 300
+(the pooled sign flips, one replay: p = 0.02–1.0), a nominal set 0.64; the times' version of the
+statistic (the robot's time outside the replays' two) was weaker (0.0002–0.13 at 150), so the
+leg reads the outcomes (success, or the failure's reason) only.
+
 When the replay is what saw the discrepancy, a name must answer it on the same terms
 (:func:`confirm_by_replay`): the simulator extended by the named effect is replayed at φ̂
 and the ends of its interval, and the name stands only if the measured outcomes agree
 with it at one of them.
 
-Cost: one simulated trial per measured point, at most :data:`MAX_POINTS` of them (a
-random subset beyond that, drawn by the seed; the test stays exact on it).
+Cost: two simulated trials per measured point (one without the scatter leg), at most
+:data:`MAX_POINTS` points (a random subset beyond that, drawn by the seed; the test stays
+exact on it).
 """
 
 from __future__ import annotations
@@ -55,7 +71,8 @@ from .evidence import ALPHA
 from .reasons import REASONS, has_reasons, reason_codes
 from .times import extended_runner, has_times
 
-__all__ = ["MAX_POINTS", "replay_test", "time_resolution", "time_statistic", "with_replay", "confirm_by_replay"]
+__all__ = ["MAX_POINTS", "replay_test", "odd_one_out", "time_resolution", "time_statistic", "with_replay",
+           "confirm_by_replay"]
 
 #: Measured points replayed at most (the test's cost, in simulated trials).
 MAX_POINTS = 200
@@ -84,12 +101,35 @@ def _sign_flip_p(D: np.ndarray, signs: np.ndarray) -> float:
     """P(T* ≥ T) under within-pair swaps; D: (pairs, categories) of measured minus replayed indicators."""
     total = np.abs(D).sum(axis=0)  # discordant pairs touching each category: invariant under swaps
     observed = _statistic(D.sum(axis=0), total)
-    return _sign_flip_share(_statistic(signs @ D, total), observed)
+    return _permutation_p(_statistic(signs @ D, total), observed)
 
 
-def _sign_flip_share(replicates: np.ndarray, observed: float) -> float:
-    """The sign-flip p-value: (1 + replicates reaching the observed statistic) / (1 + replicates)."""
+def _permutation_p(replicates: np.ndarray, observed: float) -> float:
+    """The permutation p-value: (1 + replicates reaching the observed statistic) / (1 + replicates)."""
     return float((1 + np.sum(replicates >= observed - 1e-9)) / (1 + len(replicates)))
+
+
+def odd_one_out(codes: np.ndarray) -> np.ndarray:
+    """Which draw at each point is the odd one out: (points, 3) outcome codes -> (points, 3) of 0/1.
+
+    A draw is the odd one out where the other two agree and it differs (three different
+    codes, or three equal ones: none is). Column 0 is the robot's, so the scatter statistic
+    is ``odd[:, 0].sum()`` and, under H0, any column's sum has the same law.
+    """
+    codes = np.asarray(codes)
+    if codes.ndim != 2 or codes.shape[1] != 3:
+        raise ValueError(f"codes: expected an array of shape (points, 3); got {codes.shape}")
+    odd = np.zeros(codes.shape)
+    for k in range(3):
+        a, b = np.delete(codes, k, axis=1).T
+        odd[:, k] = (a == b) & (codes[:, k] != a)
+    return odd
+
+
+def _scatter_p(odd: np.ndarray, rng: np.random.Generator, n_boot: int) -> float:
+    """P(T* ≥ T) when which of the three draws is the robot's is drawn at random at each point."""
+    roles = rng.integers(0, 3, size=(n_boot, len(odd)))
+    return _permutation_p(odd[np.arange(len(odd)), roles].sum(axis=1), float(odd[:, 0].sum()))
 
 
 def time_statistic(d: np.ndarray, on_ice: np.ndarray):
@@ -146,11 +186,12 @@ def _time_p(table: pd.DataFrame, replayed: pd.DataFrame, signs: np.ndarray) -> t
         return 1.0, 0, step
     statistic, observed, keep = built
     S = signs[:, np.flatnonzero(both)[keep]]
-    return _sign_flip_share(statistic(S), statistic(observed)), int(keep.sum()), step
+    return _permutation_p(statistic(S), statistic(observed)), int(keep.sum()), step
 
 
 def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed: int = 0, n_jobs: int = 2,
-                max_points: int = MAX_POINTS, use_reasons: bool | None = None, use_times: bool | None = None) -> dict:
+                max_points: int = MAX_POINTS, use_reasons: bool | None = None, use_times: bool | None = None,
+                scatter: bool = True) -> dict:
     """Exact test of "the robot is the nominal simulator" by replaying its points (see the module docstring).
 
     Parameters
@@ -164,6 +205,8 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
     use_reasons : compare failure reasons too (default: when the table has a ``failure_reason`` column)
     use_times : compare the successes' trial times too (default: when the table logs them,
         :func:`~attainment_lite.discrepancy.times.has_times`)
+    scatter : replay each point a second time and test whether the robot's outcome is the
+        odd one out more often than a replay's (:func:`odd_one_out`; twice the simulated trials)
 
     Returns
     -------
@@ -173,7 +216,9 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
         differ) and ``time_resolution_s`` (the step the log writes its times to, the replayed
         ones rounded to it, :func:`time_resolution`; None when finer), ``n_points`` replayed,
         ``measured_counts`` and ``replayed_counts`` per category, ``reasons`` and ``times``
-        (whether they were compared).
+        (whether they were compared), ``scatter_p`` (None without the scatter leg) and
+        ``odd_counts`` (points where the robot's, the first and the second replay's outcome is the
+        odd one out; equal in law under H0).
     """
     n_boot = check_n_boot(n_boot)
     check_positive_int(max_points, "max_points")
@@ -203,12 +248,20 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
     if use_times:
         times_p, n_time_pairs, resolution = _time_p(table, replayed, signs)
         legs.append(times_p)
+    scatter_p, odd_counts = None, None
+    if scatter:  # its seeds drawn after the other legs', which it leaves as they were without it
+        again = run_sweep(points_design(table[list(AXES)], seed=int(rng.integers(2**31 - 1))), runner=runner,
+                          n_jobs=n_jobs, progress=False)
+        odd = odd_one_out(np.stack([mine, theirs, _categories(again, use_reasons)], axis=1))
+        scatter_p = _scatter_p(odd, rng, n_boot)
+        odd_counts = dict(zip(("measured", "replay", "second_replay"), odd.sum(axis=0).astype(int).tolist()))
+        legs.append(scatter_p)
     name = lambda k: "success" if k < 0 else (REASONS[k] if use_reasons else "failure")  # noqa: E731
     count = lambda c: {name(int(k)): int(np.sum(c == k)) for k in labels}  # noqa: E731
     return {"p_value": min(1.0, len(legs) * min(legs)), "pooled_p": pooled_p, "cells_p": cells_p,
             "times_p": times_p, "n_time_pairs": n_time_pairs, "time_resolution_s": resolution,
             "n_points": int(len(table)), "measured_counts": count(mine), "replayed_counts": count(theirs),
-            "reasons": bool(use_reasons), "times": bool(use_times)}
+            "reasons": bool(use_reasons), "times": bool(use_times), "scatter_p": scatter_p, "odd_counts": odd_counts}
 
 
 def with_replay(detection: dict, replay: dict | None) -> DetectionResult:
@@ -228,8 +281,10 @@ def confirm_by_replay(measured: pd.DataFrame, effect: str, phis, *, runner=None,
 
     The replay test of the module, with the extended simulator in the nominal one's place,
     at each φ in turn until one agrees (p ≥ α; the rest could not withdraw the name then);
-    on success and reasons only: the name's times are :func:`~attainment_lite.discrepancy.times.time_check`'s
-    to read, whose rule allows for a φ̂ a little off (times shift with φ).
+    on success and reasons, and their scatter (the name must answer what the detection's
+    replay can see), not the times: the name's times are
+    :func:`~attainment_lite.discrepancy.times.time_check`'s to read, whose rule allows for a φ̂
+    a little off (times shift with φ).
     The test is exact at the true φ, and φ̂ is an estimate, so a name is withdrawn only when
     every φ of its interval disagrees. ``runner``: callable(effect, φ) -> trial runner
     (default :func:`~attainment_lite.discrepancy.times.extended_runner`).

@@ -19,8 +19,8 @@ the predictive check, φ refitted per replicate, when a discrepancy was detected
 computed. ``detection.replay`` is null unless the measured points were replayed on the
 nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_value``,
 ``pooled_p``, ``cells_p``, ``times_p``, ``n_time_pairs``, ``time_resolution_s``, ``n_points``,
-``measured_counts``, ``replayed_counts``, ``reasons``, ``times``); ``detection.p_value`` then
-bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
+``measured_counts``, ``replayed_counts``, ``reasons``, ``times``, ``scatter_p``, ``odd_counts``);
+``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
 is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``decided``, ``p_values``,
 ``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``replay_check`` is null unless
 a name was given where the replay had detected the discrepancy, or the failure reasons'
@@ -95,7 +95,12 @@ def report_text(report: dict) -> str:
                      f"{shown(replayed['replayed_counts'])}"
                      + ("" if replayed.get("times_p") is None else
                         f"; the successes' times: p = {replayed['times_p']:.3g} over {replayed['n_time_pairs']} "
-                        "pairs that differ") + ")")
+                        "pairs that differ")
+                     + ("" if replayed.get("scatter_p") is None else
+                        f"; the scatter, replayed twice: p = {replayed['scatter_p']:.3g}, the odd one out at "
+                        f"{replayed['odd_counts']['measured']} points for the measured, "
+                        f"{replayed['odd_counts']['replay']} and {replayed['odd_counts']['second_replay']} "
+                        "for the replays") + ")")
     for row in wrong.head(5).itertuples():
         lines.append(f"  where: {'ice' if row.ice else 'no ice'}, angle {row.angle_deg}°, Kp {row.kp}: "
                      f"measured {row.measured_rate:.2f} ({row.measured_low:.2f}–{row.measured_high:.2f}) "
