@@ -52,6 +52,11 @@ class ChapterRuns:
         self.pool = None
         self.futures: dict = {}
 
+    def start(self):
+        """Submit the chapters now (once): :func:`_chapters_start_with_the_session` calls it."""
+        if self.pool is None and self.wanted:
+            self._start()
+
     def _start(self):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -96,6 +101,17 @@ def chapter_runs(pytestconfig):
     runs = ChapterRuns(pytestconfig.stash.get(_WANTED, set()))
     yield runs
     runs.close()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _chapters_start_with_the_session(chapter_runs):
+    """The chapters execute beside the unit tests, not after them.
+
+    The unit tests keep about one of CI's two cores busy (``make test`` used 118 % of a
+    core, 2026-12-25), so the chapters, started with the session, run on the other; their
+    tests still come after the unit tests and wait for their own chapter.
+    """
+    chapter_runs.start()
 
 
 def run_chapter(chapter: Path, executed_chapters: dict, chapter_runs: ChapterRuns):
