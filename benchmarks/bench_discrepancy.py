@@ -46,6 +46,15 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   (``unexplained`` 5, ``ambiguous`` 1, ``no_discrepancy`` 1); part ``false_alarms`` at n = 150
   only (``ATTAINMENT_BENCH_FALSE_ALARM_N=150``, abbaabb): 1 / 40 = 0.025 (Wilson upper 0.129),
   as before the times leg; n = 300 and 600 not re-run.
+- re-run after the replay gained its fourth exact leg, the scatter (each point replayed twice;
+  7b67113, 2026-12-25; parts ``off_catalogue`` and ``lab``, beside other work): off the
+  catalogue wrong 0 / 21, detected 0.952 (0.810 before): ``unexplained`` 15, ``ambiguous`` 5,
+  ``no_discrepancy`` 1 -- the friction varying per run ``unexplained`` in 3 of 3 (unseen in 3
+  before), a longer ice patch still unseen in 1 of 3; the lab's wrong names 0, false alarms
+  1 / 10 (as before), named 0.7 (0.8 before): a torque limit of 57.9 N·m, φ̂ 50, is withdrawn
+  because its name's replay, now with the scatter leg, disagreed at each φ it tries (41.2, 50,
+  62.3: p = 0.0015, 0.0015, 0.048) -- the three φ of the interval miss the truth by 4.4 N·m or
+  more; ``unexplained``, not a wrong name.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
