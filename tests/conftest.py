@@ -39,7 +39,7 @@ def _execute(chapter: Path) -> Path:
 
 
 class ChapterRuns:
-    """The chapters of _toc.yml executed ``CHAPTER_WORKERS`` at a time, started on first use.
+    """The chapters of _toc.yml executed ``CHAPTER_WORKERS`` at a time, started with the session (or on first use).
 
     Every independent chapter is submitted at once, in TOC order; a chapter that reads the
     others' notebooks (``reads_chapters: true``, the scorecard) is submitted only when every

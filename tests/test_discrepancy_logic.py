@@ -185,7 +185,8 @@ def test_diagnose_replays_what_the_emulators_do_not_see_unless_told_not_to(emula
     def fake_replay(measured, **kwargs):
         calls.append(len(measured))
         return {"p_value": 0.001, "pooled_p": 0.001, "cells_p": 0.5, "n_points": len(measured),
-                "measured_counts": {"success": 1}, "replayed_counts": {"success": 2}, "reasons": False}
+                "measured_counts": {"success": 1}, "replayed_counts": {"success": 2}, "reasons": False,
+                "scatter_p": 0.002, "odd_counts": {"measured": 9, "replay": 1, "second_replay": 0}}
 
     monkeypatch.setattr(emulator_module, "load_emulators", lambda: emulators)
     monkeypatch.setattr(explain_module, "replay_test", fake_replay)
@@ -198,7 +199,9 @@ def test_diagnose_replays_what_the_emulators_do_not_see_unless_told_not_to(emula
     data = json.loads((tmp_path / "b.json").read_text())
     assert calls == [150] and data["detection"]["replay"]["n_points"] == 150
     assert data["verdict"] != "no_discrepancy" and data["p_value"] == 0.003  # three legs, Bonferroni
-    assert "replayed on the nominal simulator at 150 measured points" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "replayed on the nominal simulator at 150 measured points" in out
+    assert "the scatter, replayed twice: p = 0.002, the odd one out at 9 points for the measured, 1 and 0" in out
     # a shift the emulators see is not replayed
     draw_measured(200, seed=6, shifts={"steep": 3.0}).to_csv(path, index=False)
     assert cli.main(["diagnose", str(path), "--n-boot", "300", "--no-gain", "--no-time-check"]) == 0
