@@ -54,7 +54,9 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   1 / 10 (as before), named 0.7 (0.8 before): a torque limit of 57.9 N·m, φ̂ 50, is withdrawn
   because its name's replay, now with the scatter leg, disagreed at each φ it tries (41.2, 50,
   62.3: p = 0.0015, 0.0015, 0.048) -- the three φ of the interval miss the truth by 4.4 N·m or
-  more; ``unexplained``, not a wrong name.
+  more; ``unexplained``, not a wrong name. Part ``false_alarms`` at n = 150 only (4c04813, the
+  same diagnosis; fresh pool simulated again): 1 / 40 = 0.025 (Wilson upper 0.129), as before
+  the scatter leg; n = 300 and 600 not re-run.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
