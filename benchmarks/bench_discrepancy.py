@@ -56,7 +56,9 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   62.3: p = 0.0015, 0.0015, 0.048) -- the three φ of the interval miss the truth by 4.4 N·m or
   more; ``unexplained``, not a wrong name. Part ``false_alarms`` at n = 150 only (4c04813, the
   same diagnosis; fresh pool simulated again): 1 / 40 = 0.025 (Wilson upper 0.129), as before
-  the scatter leg; n = 300 and 600 not re-run.
+  the scatter leg; n = 300 and 600 not re-run. Part ``sizes_off_catalogue`` (3609dcb, the same
+  diagnosis): wrong 0 / 7 at n = 600, all seven seen (``unexplained`` 6, ``ambiguous`` 1: the
+  sloppier placement); the friction varying per run ``unexplained`` (``no_discrepancy`` before).
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
