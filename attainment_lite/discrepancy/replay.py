@@ -233,8 +233,12 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
     if len(table) > max_points:
         table = table.iloc[np.sort(rng.choice(len(table), max_points, replace=False))]
     table = table.reset_index(drop=True)
-    design = points_design(table[list(AXES)], seed=int(rng.integers(2**31 - 1)))
-    replayed = run_sweep(design, runner=runner, n_jobs=n_jobs, progress=False)
+    def replay_once() -> pd.DataFrame:
+        """One fresh trial at each measured point, its seeds drawn from ``rng`` now."""
+        design = points_design(table[list(AXES)], seed=int(rng.integers(2**31 - 1)))
+        return run_sweep(design, runner=runner, n_jobs=n_jobs, progress=False)
+
+    replayed = replay_once()
     mine, theirs = _categories(table, use_reasons), _categories(replayed, use_reasons)
     labels = np.unique(np.concatenate([mine, theirs]))
     D = (mine[:, None] == labels).astype(float) - (theirs[:, None] == labels).astype(float)
@@ -250,9 +254,7 @@ def replay_test(measured: pd.DataFrame, *, runner=None, n_boot: int = 2000, seed
         legs.append(times_p)
     scatter_p, odd_counts = None, None
     if scatter:  # its seeds drawn after the other legs', which it leaves as they were without it
-        again = run_sweep(points_design(table[list(AXES)], seed=int(rng.integers(2**31 - 1))), runner=runner,
-                          n_jobs=n_jobs, progress=False)
-        odd = odd_one_out(np.stack([mine, theirs, _categories(again, use_reasons)], axis=1))
+        odd = odd_one_out(np.stack([mine, theirs, _categories(replay_once(), use_reasons)], axis=1))
         scatter_p = _scatter_p(odd, rng, n_boot)
         odd_counts = dict(zip(("measured", "replay", "second_replay"), odd.sum(axis=0).astype(int).tolist()))
         legs.append(scatter_p)
