@@ -185,6 +185,17 @@ def test_a_name_is_confirmed_by_replaying_it_and_withdrawn_when_no_phi_replays_t
     assert "differently at every φ" in wrong["reason"]
 
 
+def test_a_names_replay_tries_phi_hat_first_then_its_interval_nearest_first():
+    from types import SimpleNamespace
+
+    from attainment_lite.discrepancy.explain import _interval_phis
+
+    phis = _interval_phis(SimpleNamespace(phi=50.0, check_low=41.2, check_high=62.3))
+    assert phis == pytest.approx([50.0, 51.75, 46.475, 57.025, 41.2, 62.3])  # the lab's torque limit: truth 57.9
+    assert _interval_phis(SimpleNamespace(phi=2.0, check_low=2.0, check_high=2.0)) == [2.0]
+    assert _interval_phis(SimpleNamespace(phi=1.0, check_low=1.0, check_high=3.0), k=3) == [1.0, 2.0, 3.0]
+
+
 @dataclass(frozen=True)
 class _Lookup:
     """A "simulator" that gives, at each measured point, the outcome a table holds there."""

@@ -373,9 +373,23 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
     return report
 
 
-def _interval_phis(best) -> list:
-    """The φ a re-simulation of a name tries, in order: the ends of the range its checks search, and φ̂."""
-    return sorted({best.check_low, best.phi, best.check_high})
+#: How many evenly spaced φ of the checks' range (its ends included) a name's re-simulation tries after φ̂.
+REPLAY_PHIS = 5
+
+
+def _interval_phis(best, k: int = REPLAY_PHIS) -> list:
+    """The φ a re-simulation of a name tries, in order: φ̂, then ``k`` evenly spaced φ of the range its checks
+    search (its ends included), nearest φ̂ first.
+
+    The name is withdrawn only when every φ tried disagrees; the test is exact at the true φ, so
+    the closer some φ tried lies to it, the nearer the withdrawal is to a test of "the effect at
+    some φ of the interval". Until 2026-12-25 the ends and φ̂ alone were tried, in ascending order:
+    on the lab bench a torque limit of 57.9 N·m (φ̂ 50, range 41.2-62.3) was withdrawn, the
+    nearest φ tried 4.4 N·m from it. φ̂ first stops at one replay when it agrees.
+    """
+    grid = np.linspace(best.check_low, best.check_high, k)
+    rest = [float(v) for v in grid[np.argsort(np.abs(grid - best.phi), kind="stable")] if not np.isclose(v, best.phi)]
+    return list(dict.fromkeys([float(best.phi)] + rest))
 
 
 def _replay_name(report: dict, measured, best, **kwargs) -> bool:

@@ -48,8 +48,8 @@ leg reads the outcomes (success, or the failure's reason) only.
 
 When the replay is what saw the discrepancy, a name must answer it on the same terms
 (:func:`confirm_by_replay`): the simulator extended by the named effect is replayed at φ̂
-and the ends of its interval, and the name stands only if the measured outcomes agree
-with it at one of them.
+and at evenly spaced φ of its interval (the ends included), and the name stands only if the
+measured outcomes agree with it at one of them.
 
 Cost: two simulated trials per measured point (one without the scatter leg), at most
 :data:`MAX_POINTS` points (a random subset beyond that, drawn by the seed; the test stays

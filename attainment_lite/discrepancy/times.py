@@ -9,7 +9,7 @@ limit of 50 N·m took 0.02–4.7 s longer than the nominal twin's at the same po
 
 So before a name is given, the simulator extended by it re-runs the measured points
 where the robot succeeded (at most :data:`MAX_POINTS` of them, with fresh seeds) at
-φ's mode and the ends of its interval, in increasing φ, until one agrees (the rest could not
+φ̂ and then evenly spaced φ of its interval, nearest φ̂ first, until one agrees (the rest could not
 withdraw the name then, so they are not run). Where the re-run succeeded too, the differences
 of the two times are exchangeable about zero if the named simulator is the robot's -- two
 independent draws of the same time at the same point -- so Wilcoxon's signed-rank test
@@ -65,7 +65,7 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
     ----------
     measured : the measured trials (with ``time_s``)
     effect : the catalogue effect named
-    phis : the φ values to re-simulate at (the interval's ends and the mode)
+    phis : the φ values to re-simulate at, in order (φ̂ first, then φ of its interval)
     runner : callable(effect, φ) -> a trial runner, optional
         Default :class:`~attainment_lite.sim.effects.Twin` ({effect: φ}); a test's stand-in otherwise.
     max_points, seed, n_jobs : successes re-run (drawn by ``seed``), and the sweep's workers
