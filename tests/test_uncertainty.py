@@ -45,6 +45,19 @@ def test_one_shared_direction_matches_quadrature():
     assert got == pytest.approx(exact, abs=0.05)
 
 
+def test_models_integrated_together_give_what_each_gives_alone():
+    """The batch's Newton steps stop per model (a converged model leaves the batch): each model's value
+    is the one it has alone, whether it converges first or last, and padded ranks change nothing."""
+    mu, cov, rng = _case()
+    easy, hard = error_basis(mu, cov), error_basis(3 * mu, 4 * cov)
+    lean = ErrorBasis(mu, error_basis(mu, cov).L[:, :1], np.diag(cov).copy())
+    y = rng.random(len(mu)) < special.ndtr(mu)
+    together = marginal_log_likelihood(y, [easy, hard, lean, easy])
+    alone = [marginal_log_likelihood(y, [b])[0] for b in (easy, hard, lean, easy)]
+    assert together == pytest.approx(alone, rel=1e-7)
+    assert together[0] == together[3]
+
+
 def test_shared_error_lowers_the_evidence_of_data_that_lean_on_it():
     """Outcomes all on one side of μ: trusting μ exactly overstates how well the model predicts them."""
     mu, cov, _ = _case()

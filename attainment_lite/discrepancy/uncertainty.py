@@ -116,44 +116,52 @@ def marginal_log_likelihood(y: np.ndarray, bases: list[ErrorBasis]) -> np.ndarra
 
     With L = 0 this is Σ_i log Φ(±μ_i/√(1 + d_i)), the per-trial predictive; the shared
     directions L make it smaller the more the data lean on what the emulator is unsure of.
+    Newton's method runs for all models at once; a model whose Ψ has converged leaves the
+    batch (its Hessian, the cost, is no longer built), so the slowest model no longer sets
+    every model's number of steps.
     """
     s = np.where(np.asarray(y, bool), 1.0, -1.0)
     mu, L, d = _stack(bases)
-    c = np.sqrt(1.0 + d)
-    a = s / c  # z = a (μ + L w)
+    a = s / np.sqrt(1.0 + d)  # z = a (μ + L w)
     J, n, R = L.shape
     w = np.zeros((J, R))
     eye = np.eye(R)
-    Lt = L.transpose(0, 2, 1)
 
-    def psi(w):
-        z = a * (mu + np.einsum("jnr,jr->jn", L, w))
-        return special.log_ndtr(z).sum(axis=1) - 0.5 * np.sum(w * w, axis=1)
+    def z_of(a, mu, L, w):
+        return a * (mu + (L @ w[..., None])[..., 0])
 
-    current = psi(w)
-    for _ in range(_NEWTON_STEPS if R else 0):
-        z = a * (mu + np.einsum("jnr,jr->jn", L, w))
-        _, lam, curv = _log_phi_and_derivatives(z)
-        grad = np.einsum("jnr,jn->jr", L, a * lam) - w
-        H = eye + np.matmul(Lt, L * (curv * a * a)[..., None])
-        step = np.linalg.solve(H, grad[..., None])[..., 0]
-        t = np.ones(J)
+    def psi(a, mu, L, w):
+        return special.log_ndtr(z_of(a, mu, L, w)).sum(axis=1) - 0.5 * np.sum(w * w, axis=1)
+
+    def hessian(a, L, curv):
+        return eye + np.matmul(L.transpose(0, 2, 1), L * (curv * a * a)[..., None])
+
+    current = psi(a, mu, L, w)
+    active = np.arange(J) if R else np.arange(0)
+    rows = (a, mu, L)
+    for _ in range(_NEWTON_STEPS):
+        if not len(active):
+            break
+        w_rows = w[active]
+        _, lam, curv = _log_phi_and_derivatives(z_of(*rows, w_rows))
+        grad = (rows[2].transpose(0, 2, 1) @ (rows[0] * lam)[..., None])[..., 0] - w_rows
+        step = np.linalg.solve(hessian(rows[0], rows[2], curv), grad[..., None])[..., 0]
+        t = np.ones(len(active))
         for _ in range(20):  # Ψ is concave: halve the steps that do not ascend
-            trial = psi(w + t[:, None] * step)
-            worse = trial < current - 1e-12
+            trial = psi(*rows, w_rows + t[:, None] * step)
+            worse = trial < current[active] - 1e-12
             if not worse.any():
                 break
             t = np.where(worse, t / 2, t)
-        w = w + t[:, None] * step
-        new = psi(w)
-        done = np.all(np.abs(new - current) < _NEWTON_TOL * np.maximum(1.0, np.abs(new)))
-        current = new
-        if done:
-            break
-    z = a * (mu + np.einsum("jnr,jr->jn", L, w))
-    _, _, curv = _log_phi_and_derivatives(z)
-    H = eye + np.matmul(Lt, L * (curv * a * a)[..., None])
-    _, logdet = np.linalg.slogdet(H)
+        w[active] = w_rows = w_rows + t[:, None] * step
+        new = psi(*rows, w_rows)
+        done = np.abs(new - current[active]) < _NEWTON_TOL * np.maximum(1.0, np.abs(new))
+        current[active] = new
+        if done.any():  # the converged leave the batch (a copy of the rest, once per step)
+            active = active[~done]
+            rows = tuple(r[~done] for r in rows)
+    _, _, curv = _log_phi_and_derivatives(z_of(a, mu, L, w))
+    _, logdet = np.linalg.slogdet(hessian(a, L, curv))
     return current - 0.5 * logdet
 
 
