@@ -65,9 +65,10 @@ def test_the_check_stops_at_the_first_phi_that_agrees():
 
 def test_a_right_cause_whose_interval_straddles_the_truth_is_not_withdrawn():
     # every end rejects on its own (0.5 s off with ~40 pairs), but the shifts change sign: some φ between agrees
-    result = time_check(_measured(5.0), "payload", [4.5, 5.5], runner=_runner, n_jobs=1)
+    result = time_check(_measured(5.0), "payload", [4.5, 5.5, 6.0], runner=_runner, n_jobs=1)
     assert all(p < 0.05 for p in result["p_values"].values())
     assert result["agrees"], result["reason"]
+    assert set(result["p_values"]) == {"4.5", "5.5"}  # once they disagree both ways, the rest cannot withdraw it
 
 
 def test_a_cause_slower_everywhere_is_withdrawn():

@@ -10,7 +10,8 @@ limit of 50 N·m took 0.02–4.7 s longer than the nominal twin's at the same po
 So before a name is given, the simulator extended by it re-runs the measured points
 where the robot succeeded (at most :data:`MAX_POINTS` of them, with fresh seeds) at
 φ̂ and then evenly spaced φ of its interval, nearest φ̂ first, until one agrees (the rest could not
-withdraw the name then, so they are not run). Where the re-run succeeded too, the differences
+withdraw the name then, so they are not run), or until two disagree in opposite directions
+(then some φ between agrees, by the rule below). Where the re-run succeeded too, the differences
 of the two times are exchangeable about zero if the named simulator is the robot's -- two
 independent draws of the same time at the same point -- so Wilcoxon's signed-rank test
 is exact for them, with no model of the time and no scale (a robot that is slow
@@ -38,7 +39,7 @@ from .evidence import ALPHA
 
 __all__ = ["MAX_POINTS", "MIN_PAIRS", "extended_runner", "has_times", "time_check"]
 
-#: Measured successes re-simulated at each φ, at most (the check's cost: up to 3 × this many trials).
+#: Measured successes re-simulated at each φ, at most (the check's cost: up to one re-run of this many per φ tried).
 MAX_POINTS = 40
 #: Pairs of successes below which the check says nothing (the signed-rank test's reach).
 MIN_PAIRS = 10
@@ -103,6 +104,9 @@ def time_check(measured: pd.DataFrame, effect: str, phis, *, runner=None, n_jobs
             p_values[key] = float(stats.wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
         if p_values[key] >= ALPHA and len(d) >= MIN_PAIRS:
             break  # one φ that agrees, on enough pairs, decides: the rest cannot withdraw the name
+        against = {np.sign(shifts[k]) for k, p in p_values.items() if p < ALPHA}
+        if len(against) > 1 or 0 in against:
+            break  # rejections both ways (or with no shift): some φ between agrees; the rest cannot withdraw the name
     rejected = all(p < ALPHA for p in p_values.values())
     signs = {np.sign(s) for s in shifts.values() if np.isfinite(s)}
     agrees = not (rejected and len(signs) == 1 and 0 not in signs)
