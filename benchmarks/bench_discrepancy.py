@@ -59,6 +59,11 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   the scatter leg; n = 300 and 600 not re-run. Part ``sizes_off_catalogue`` (3609dcb, the same
   diagnosis): wrong 0 / 7 at n = 600, all seven seen (``unexplained`` 6, ``ambiguous`` 1: the
   sloppier placement); the friction varying per run ``unexplained`` (``no_discrepancy`` before).
+- re-run after a name's re-simulation tries φ̂ first, then five evenly spaced φ of its
+  interval (a9c7bc4, 2026-12-25; parts ``lab`` and ``off_catalogue``, beside other work): the
+  lab's wrong names 0, false alarms 1 / 10, named 0.8 (0.7 before: the torque limit of
+  57.9 N·m named again); off the catalogue wrong 0 / 21, detected 0.952 (``unexplained`` 15,
+  ``ambiguous`` 5, ``no_discrepancy`` 1), as before: the extra φ kept no wrong name.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
