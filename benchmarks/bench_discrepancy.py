@@ -63,7 +63,10 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   interval (a9c7bc4, 2026-12-25; parts ``lab`` and ``off_catalogue``, beside other work): the
   lab's wrong names 0, false alarms 1 / 10, named 0.8 (0.7 before: the torque limit of
   57.9 N·m named again); off the catalogue wrong 0 / 21, detected 0.952 (``unexplained`` 15,
-  ``ambiguous`` 5, ``no_discrepancy`` 1), as before: the extra φ kept no wrong name.
+  ``ambiguous`` 5, ``no_discrepancy`` 1), as before: the extra φ kept no wrong name. Part
+  ``naming`` (the same code; its cases simulated afresh): ``name_accuracy_n300`` 0.967, wrong
+  0, ``phi_coverage_90`` 0.917 (Wilson upper 0.964), median widths angle 0.149, latency
+  0.102, ice 0.109, payload 0.209, torque 0.115 -- every figure as at stop 41.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
