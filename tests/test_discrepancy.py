@@ -98,14 +98,17 @@ def test_the_committed_nominal_sweeps_in_disjoint_sets_of_300_give_no_discrepanc
 
 def test_the_error_model_is_checked_on_fresh_runs_between_the_emulated_values(emulators):
     """The committed `effects` runs (a design the emulators never saw): torque limit 25 N·m and control
-    latency 0.10 s lie between emulated values. Each is detected, and its 99 % interval holds the truth."""
+    latency 0.10 s lie between emulated values. Each is detected, and its 99 % interval holds the truth.
+    The error model's test: the pairs and the times check, which re-simulates, are their own tests'
+    (test_pairs.py, test_times.py)."""
     from attainment_lite.runs.datasets import EFFECT_TEST_VALUES, load_dataset
 
     runs = load_dataset("effects")
     for effect in ("torque_limit", "control_latency"):
         truth = EFFECT_TEST_VALUES[effect]
         assert truth not in emulators.grids_[effect]
-        report = explain(runs[runs["effect"] == effect], emulators, n_boot=1000, seed=0, credible=0.99)
+        report = explain(runs[runs["effect"] == effect], emulators, n_boot=1000, seed=0, credible=0.99, pairs=False,
+                         check_times=False)
         own = next(c for c in report["candidates"] if c["effect"] == effect)
         assert report["named"] == effect, report["reason"]
         assert own["phi_low"] <= truth <= own["phi_high"], own

@@ -181,7 +181,7 @@ def test_with_the_emulators_error_one_effect_is_not_named_as_a_pair():
 
     emulators = load_emulators()
     measured = load_dataset("measured")
-    report = explain(measured, emulators, replay=False, n_boot=300, seed=0)
+    report = explain(measured, emulators, replay=False, check_times=False, n_boot=300, seed=0)  # the pairs alone
     pair = report["pair"]
     assert report["verdict"] == "explained" and not pair["named"], pair["reason"]
     marginal = marginal_evidence(measured["success"].to_numpy(bool), emulators, emulators.bases(measured[list(AXES)]))

@@ -219,7 +219,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         Before a single effect is named, re-simulate it at the measured successes and check
         their trial times (:func:`~attainment_lite.discrepancy.times.time_check`; the table
         needs ``time_s``): a name whose times disagree at every φ of its interval is withdrawn
-        (``unexplained``). It costs up to 3 × 40 simulated trials, only when a name is given.
+        (``unexplained``). It costs one re-run of up to 40 successes per φ tried (φ̂, then up to
+        five φ of its interval), only when a name is given.
     replay : bool, default True
         When the emulator-based legs do not already detect a discrepancy, replay the measured
         points on the nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`):
