@@ -66,7 +66,9 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   ``ambiguous`` 5, ``no_discrepancy`` 1), as before: the extra φ kept no wrong name. Part
   ``naming`` (the same code; its cases simulated afresh): ``name_accuracy_n300`` 0.967, wrong
   0, ``phi_coverage_90`` 0.917 (Wilson upper 0.964), median widths angle 0.149, latency
-  0.102, ice 0.109, payload 0.209, torque 0.115 -- every figure as at stop 41.
+  0.102, ice 0.109, payload 0.209, torque 0.115 -- every figure as at stop 41. Part
+  ``false_alarms`` at n = 300 only (bfff004; with the replay's times and scatter legs, which
+  it had not run with before): 0 / 40 (Wilson upper 0.088; 0 at stop 39).
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
