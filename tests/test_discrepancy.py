@@ -99,7 +99,7 @@ def test_the_committed_nominal_sweeps_in_disjoint_sets_of_300_give_no_discrepanc
 def test_the_error_model_is_checked_on_fresh_runs_between_the_emulated_values(emulators):
     """The committed `effects` runs (a design the emulators never saw): torque limit 25 N·m and control
     latency 0.10 s lie between emulated values. Each is detected, and its 99 % interval holds the truth.
-    The error model's test: the pairs and the times check, which re-simulates, are their own tests'
+    It tests the error model; the pairs and the times check (which re-simulates) have their own tests
     (test_pairs.py, test_times.py)."""
     from attainment_lite.runs.datasets import EFFECT_TEST_VALUES, load_dataset
 
