@@ -389,8 +389,11 @@ def _interval_phis(best, k: int = REPLAY_PHIS) -> list:
     nearest φ tried 4.4 N·m from it. φ̂ first stops at one replay when it agrees.
     """
     grid = np.linspace(best.check_low, best.check_high, k)
-    rest = [float(v) for v in grid[np.argsort(np.abs(grid - best.phi), kind="stable")] if not np.isclose(v, best.phi)]
-    return list(dict.fromkeys([float(best.phi)] + rest))
+    phis = [float(best.phi)]
+    for v in grid[np.argsort(np.abs(grid - best.phi), kind="stable")]:
+        if not np.isclose(v, phis).any():  # φ̂ itself, or a range of one value, is tried once
+            phis.append(float(v))
+    return phis
 
 
 def _replay_name(report: dict, measured, best, **kwargs) -> bool:

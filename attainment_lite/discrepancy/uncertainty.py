@@ -138,28 +138,27 @@ def marginal_log_likelihood(y: np.ndarray, bases: list[ErrorBasis]) -> np.ndarra
 
     current = psi(a, mu, L, w)
     active = np.arange(J) if R else np.arange(0)
-    rows = (a, mu, L)
+    a_r, mu_r, L_r = a, mu, L  # the rows still stepping
     for _ in range(_NEWTON_STEPS):
         if not len(active):
             break
-        w_rows = w[active]
-        _, lam, curv = _log_phi_and_derivatives(z_of(*rows, w_rows))
-        grad = (rows[2].transpose(0, 2, 1) @ (rows[0] * lam)[..., None])[..., 0] - w_rows
-        step = np.linalg.solve(hessian(rows[0], rows[2], curv), grad[..., None])[..., 0]
+        w_r = w[active]
+        _, lam, curv = _log_phi_and_derivatives(z_of(a_r, mu_r, L_r, w_r))
+        grad = (L_r.transpose(0, 2, 1) @ (a_r * lam)[..., None])[..., 0] - w_r
+        step = np.linalg.solve(hessian(a_r, L_r, curv), grad[..., None])[..., 0]
         t = np.ones(len(active))
         for _ in range(20):  # Ψ is concave: halve the steps that do not ascend
-            trial = psi(*rows, w_rows + t[:, None] * step)
+            trial = psi(a_r, mu_r, L_r, w_r + t[:, None] * step)
             worse = trial < current[active] - 1e-12
             if not worse.any():
                 break
             t = np.where(worse, t / 2, t)
-        w[active] = w_rows = w_rows + t[:, None] * step
-        new = psi(*rows, w_rows)
+        w[active] = w_r = w_r + t[:, None] * step
+        new = psi(a_r, mu_r, L_r, w_r)
         done = np.abs(new - current[active]) < _NEWTON_TOL * np.maximum(1.0, np.abs(new))
         current[active] = new
         if done.any():  # the converged leave the batch (a copy of the rest, once per step)
-            active = active[~done]
-            rows = tuple(r[~done] for r in rows)
+            active, a_r, mu_r, L_r = active[~done], a_r[~done], mu_r[~done], L_r[~done]
     _, _, curv = _log_phi_and_derivatives(z_of(a, mu, L, w))
     _, logdet = np.linalg.slogdet(hessian(a, L, curv))
     return current - 0.5 * logdet
