@@ -197,7 +197,8 @@ def _diagnose(args) -> int:
     emulators = load_emulators()
     reasons = load_reason_model() if has_reasons(measured) else None
     report = explain(measured, emulators, n_boot=args.n_boot, seed=args.seed, reasons=reasons,
-                     check_times=args.time_check, replay=args.replay, n_jobs=args.n_jobs)
+                     check_times=args.time_check, replay=args.replay, n_jobs=args.n_jobs,
+                     times_interval=args.times_interval)
     named = report["named"]
     if args.gain and named is not None and one_outcome:
         print(f"the gain is not measured: every measured trial {'succeeded' if measured['success'].iloc[0] else 'failed'}, "
@@ -500,6 +501,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--design-n", type=int, default=256, help="trials re-simulated by the extended simulator")
     g.add_argument("--no-time-check", dest="time_check", action="store_false",
                    help="skip re-simulating a named effect at the measured successes to check their trial times")
+    g.add_argument("--times-interval", action="store_true",
+                   help="also read a named effect's φ from the successes' trial times, up to a speed factor "
+                        "(re-simulates up to 40 successes at 7 values of φ)")
     g.add_argument("--no-replay", dest="replay", action="store_false",
                    help="skip replaying the measured points on the nominal simulator when the emulators see "
                         "nothing (an exact detection leg; one simulated trial per point, at most 200)")

@@ -83,14 +83,16 @@ import subprocess
 import sys
 import time
 from collections import Counter, defaultdict
+from dataclasses import replace
 
 import numpy as np
 
 from attainment_lite.discrepancy.emulator import load_emulators
-from attainment_lite.discrepancy.explain import explain, verdict_label
+from attainment_lite.discrepancy.explain import explain, fit_effects, verdict_label
 from attainment_lite.discrepancy.held_out import gain
 from attainment_lite.discrepancy.information import cramer_rao_width, fisher_information
 from attainment_lite.discrepancy.reasons import has_reasons, load_reason_model
+from attainment_lite.discrepancy.time_interval import interval_from_curves, search_range, time_curves
 from attainment_lite.expectations import parse_expectation
 from attainment_lite.metrics import wilson_interval
 from attainment_lite.runs.datasets import load_dataset
@@ -118,6 +120,12 @@ TARGETS = {
     "false_alarm_rate_n1000": "<= 0.05", "false_alarm_rate_n2000": "<= 0.05",
     "wrong_name_rate_n40": "<= 0.05", "wrong_name_rate_n1000": "<= 0.05", "name_accuracy_n1000": ">= 0.9",
     "off_catalogue_wrong_name_rate_n600": "<= 0.2",
+    # the part ``times_interval`` (φ from the successes' times, up to a speed factor), written 2026-12-25
+    # before its first run: its 90 % set's coverage where the times spoke, with the robot's times as
+    # simulated and 3 % slower everywhere; each effect's median width (the times' interval where they
+    # spoke, the posterior's elsewhere) against the pre-#24 width
+    "times_interval_coverage_90": "in [0.85, 0.95]", "times_interval_coverage_90_slower": ">= 0.85",
+    "median_interval_width_with_times_ratio_max": "<= 0.5",
 }
 #: Each effect's median 90 % interval width as a fraction of its prior's range before #24
 #: (grid-cell intervals): measured by this bench's naming part on the pre-#24 code (c709b1b),
@@ -366,11 +374,58 @@ def _information(emulators) -> dict:
             "width_target_attainable": {e: bound[e]["joint"] <= target[e] for e in bound}}
 
 
+#: The robot's speed factor the times' interval must stand (its times this much slower than the simulator's, everywhere).
+SLOWER = 1.03
+
+
+def _times_interval(emulators) -> dict:
+    """φ from the successes' times, up to a speed factor: coverage and width on the naming part's 60 cases.
+
+    For each case the true effect's own row of :func:`fit_effects` (with the reasons, as the
+    diagnosis reads them) gives the range its checks search; the times' interval searches it
+    widened (:func:`~attainment_lite.discrepancy.time_interval.search_range`), on one set of
+    re-simulated curves read twice: with the case's times as simulated, and 3 % slower everywhere
+    (:data:`SLOWER`; a robot whose motors or wheels differ a little from the simulator's). The
+    coverage counts the cases where the times spoke; the width is a fraction of the prior's range.
+    """
+    reasons = load_reason_model()
+    out, covered, covered_slower, spoke = {}, [], [], defaultdict(list)
+    widths, with_times = defaultdict(list), defaultdict(list)
+    for n in (150, 300):
+        for case, measured in trust_cases.catalogue_cases(n)[: 4 if QUICK else None]:
+            rows = fit_effects(measured, emulators, seed=0, reasons=reasons if has_reasons(measured) else None)
+            own = rows.set_index("effect").loc[case.effect]
+            lo, hi = emulators.prior(case.effect)
+            curves = time_curves(measured, case.effect, *search_range(case.effect, own.check_low, own.check_high),
+                                 seed=6)
+            result = interval_from_curves(curves)
+            slower = interval_from_curves(replace(curves, robot=curves.robot + np.log(SLOWER)))
+            spoke[case.effect].append(result["spoke"])
+            width = (own.phi_high - own.phi_low) / (hi - lo)
+            if result["spoke"]:
+                inside = lambda r: r["interval"] is not None and r["interval"][0] <= case.phi <= r["interval"][1]  # noqa: E731
+                covered.append(inside(result))
+                covered_slower.append(inside(slower))
+                if result["interval"] is not None:
+                    widths[case.effect].append((result["interval"][1] - result["interval"][0]) / (hi - lo))
+                    width = widths[case.effect][-1]
+            with_times[case.effect].append(width)
+    out.update(_rate(sum(covered), len(covered), "times_interval_coverage_90"))
+    out.update(_rate(sum(covered_slower), len(covered_slower), "times_interval_coverage_90_slower"))
+    out["times_interval_spoke_share"] = {e: float(np.mean(v)) for e, v in sorted(spoke.items())}
+    out["times_interval_median_width"] = {e: float(np.median(v)) for e, v in sorted(widths.items())}
+    out["median_interval_width_with_times"] = {e: float(np.median(v)) for e, v in sorted(with_times.items())}
+    ratios = {e: w / WIDTH_BEFORE[e] for e, w in out["median_interval_width_with_times"].items()}
+    out["median_interval_width_with_times_ratio"] = ratios
+    out["median_interval_width_with_times_ratio_max"] = max(ratios.values())
+    return out
+
+
 #: The parts, in order; ``ATTAINMENT_BENCH_PARTS=false_alarms,naming`` runs some of them (by default all
 #: but ``sizes_off_catalogue``, which ``sizes`` holds).
 PARTS = {"first": _first_part, "false_alarms": _false_alarms, "naming": _naming_and_coverage,
          "off_catalogue": _off_catalogue, "lab": _lab, "sizes": _sizes, "timing": _timing, "information": _information,
-         "sizes_off_catalogue": _sizes_off_catalogue}
+         "times_interval": _times_interval, "sizes_off_catalogue": _sizes_off_catalogue}
 
 
 def run() -> dict:

@@ -75,6 +75,7 @@ from .other import other_log_evidence
 from .pairs import best_single_log_bf, explain_pair
 from .reasons import REASON_TRUST, doubted_reason_loglik, has_reasons, reason_check, reason_codes, reason_profiles
 from .replay import confirm_by_replay, replay_test, with_replay
+from .time_interval import search_range, times_interval as read_times_interval
 from .times import has_times, time_check
 
 __all__ = ["ALPHA", "STRONG_LOG_BF", "VERDICTS", "fit_effects", "explain", "named_cause", "verdict_label",
@@ -196,7 +197,7 @@ def _separating_points(emulators, candidates: pd.DataFrame, n: int = 5, seed: in
 def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int = 0,
             credible: float = _CREDIBLE, profiles: dict | None = None, pairs: bool = True,
             reasons=None, bases: dict | None = None, check_times: bool = True, time_runner=None,
-            replay: bool = True, replay_runner=None, n_jobs: int = 2) -> dict:
+            replay: bool = True, replay_runner=None, n_jobs: int = 2, times_interval: bool = False) -> dict:
     """Diagnose measured trials: detection, every candidate's fit, and a verdict with its reason.
 
     Parameters
@@ -234,6 +235,11 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         Where the failure reasons' check refutes the best candidate, the same replay of it
         decides instead of the reason model (an emulator whose error is not counted): the
         candidate is named when some φ of its interval replays the outcomes.
+    times_interval : bool, default False
+        For a single name given, also read its φ from the successes' times up to a speed factor
+        (:func:`~attainment_lite.discrepancy.time_interval.times_interval`, on the range its
+        checks search, widened: :func:`~attainment_lite.discrepancy.time_interval.search_range`): reported beside the
+        interval, changing no verdict. It costs a re-run of up to 40 successes at 7 φ.
     time_runner, replay_runner, n_jobs : the re-simulations' runners (callable(effect, φ) -> runner
         for the named effect's, as ``time_check``'s ``runner``; the nominal one for ``replay_test``)
         and workers
@@ -251,7 +257,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         ``pair`` (:func:`~attainment_lite.discrepancy.pairs.explain_pair`'s result when pairs were
         tried, None otherwise; a named pair makes the verdict ``explained_by_pair`` -- no *single* effect
         explains the trials, a single name is withdrawn -- and leads its reason), ``time_check``
-        (its result when a name was checked, None otherwise), ``replay_check`` (the name replayed,
+        (its result when a name was checked, None otherwise), ``times_interval`` (its result, given
+        ``times_interval`` and a single name; None otherwise), ``replay_check`` (the name replayed,
         when the replay had detected the discrepancy or the reasons' check refuted it; None
         otherwise), and ``named``
         (:func:`named_cause`: what the diagnosis names).
@@ -276,7 +283,8 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
               "p_value": detection["p_value"], "candidates": candidates.to_dict("records"),
               "ambiguous_between": None, "separating_points": None, "fit_after_p": None,
               "n_trials": int(len(y)), "detection": detection, "reason_check": None, "pair": None,
-              "named": None, "other_log_bf": None, "check": None, "time_check": None, "replay_check": None}
+              "named": None, "other_log_bf": None, "check": None, "time_check": None, "replay_check": None,
+              "times_interval": None}
     if with_reasons:
         report["reason_check"] = reason_check(measured, reasons, report["candidates"],
                                               n_boot=n_boot, seed=seed + 2, alpha=ALPHA)
@@ -370,6 +378,10 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
             report.update(verdict="explained_by_pair", effect=None, phi=None, phi_interval=None,
                           ambiguous_between=None, separating_points=None,
                           reason=f"no single catalogued effect explains the measured trials; {pair['reason']}")
+    if times_interval and report["verdict"] == "explained" and has_times(measured):
+        low, high = search_range(best.effect, best.check_low, best.check_high)
+        report["times_interval"] = read_times_interval(measured, best.effect, low, high, runner=time_runner,
+                                                       n_jobs=n_jobs, seed=seed + 6)
     report["named"] = named_cause(report)
     return report
 

@@ -22,7 +22,12 @@ nominal simulator (:func:`~attainment_lite.discrepancy.replay.replay_test`: ``p_
 ``measured_counts``, ``replayed_counts``, ``reasons``, ``times``, ``scatter_p``, ``odd_counts``);
 ``detection.p_value`` then bounds all three legs. ``time_check`` is null unless a name was checked against the trial times; then it
 is :func:`~attainment_lite.discrepancy.times.time_check`'s result (``agrees``, ``decided``, ``p_values``,
-``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``replay_check`` is null unless
+``median_shift_s``, ``n_pairs``, ``n_points``, ``reason``). ``times_interval`` is null unless it was
+asked for and a single name given; then it is
+:func:`~attainment_lite.discrepancy.time_interval.times_interval`'s result (``interval``, ``phi``,
+``speed_factor``, ``open_low``, ``open_high``, ``spoke``, ``grid``, ``n_points``, ``spread``,
+``level``, ``reason``): φ from the successes' times up to a speed factor, beside
+``phi_interval``. ``replay_check`` is null unless
 a name was given where the replay had detected the discrepancy, or the failure reasons'
 check refuted the best candidate (its reason model is an emulator; the replay decides); then it is
 :func:`~attainment_lite.discrepancy.replay.confirm_by_replay`'s result (``agrees``,
@@ -71,7 +76,7 @@ def report_json(report: dict) -> str:
     out = {k: report.get(k) for k in ("verdict", "effect", "phi", "phi_interval", "p_value", "candidates",
                                       "ambiguous_between", "separating_points", "fit_after_p", "reason",
                                       "n_trials", "reason_check", "named", "other_log_bf", "check",
-                                      "time_check", "replay_check")}
+                                      "time_check", "replay_check", "times_interval")}
     pair = report.get("pair")
     out["pair"] = None if pair is None else {k: v for k, v in pair.items() if k != "pairs"}
     out["gain"] = gain_summary(report.get("gain"))
@@ -127,6 +132,9 @@ def report_text(report: dict) -> str:
             lines.append(f"  the times could not decide (fewer than {MIN_PAIRS} successes both measured and re-run): "
                          f"trials where {report['effect']} predicts success would let them "
                          f"(next-trials --confirm {report['effect']}={report['phi']:.3g})")
+    by_times = report.get("times_interval")
+    if by_times is not None:
+        lines.append(f"φ from the trial times, up to a speed factor: {by_times['reason']}")
     confirm = report.get("replay_check")
     if confirm is not None:
         lines.append(f"the name replayed at the measured points: {confirm['reason']} -> "

@@ -1,0 +1,197 @@
+"""A named cause's φ read from its successes' times, robust to a robot that is uniformly faster or slower.
+
+Success and reasons leave a torque limit's 90 % interval about 5 N·m wide, while the
+time a success takes moves with it by a few per cent over that range, and on this
+simulator a success's time at a point is nearly fixed (seed to seed a few tenths of a per
+cent). Read raw, the times would pin φ to a fraction of that interval -- *if* the
+simulator's time were right to a fraction of a per cent, which no robot's is: a set
+inverted from the raw time differences (:mod:`~attainment_lite.discrepancy.times`' test at
+every φ) moves to a wrong φ when the robot is 3 % slower everywhere (measured on the
+committed ``effects`` run, a torque limit of 25 N·m: the raw test's set went to 23 N·m).
+
+So the times enter through a constrained discrepancy (as Brynjarsdóttir & O'Hagan 2014
+advise, a discrepancy that cannot mimic the parameter): the robot's log time at a measured
+success x_i is the simulator's at (x_i, φ) plus one unknown constant b -- a speed factor
+e^b, shared by every trial -- plus noise. A uniform offset cannot tell φ, so φ is read only
+from *how the differences vary across points*: where φ is wrong, the difference
+d_i(φ) = log t_robot,i − log t_sim,i(φ) grows with how much point i's time moves with φ
+(its sensitivity s_i), and at the true φ it does not, whatever b is. The test at each φ is
+Spearman's rank correlation of d_i(φ) with s_i; the set of φ it does not reject at
+1 − ``level`` is the interval. With the true φ the d_i are independent draws of one law
+(the robot's noise minus a fresh re-run's), so the ranks are exchangeable and the test is
+distribution-free; the interval is a confidence set, not a posterior.
+
+How it is computed: the measured successes (at most :data:`MAX_POINTS`) are re-simulated
+at :data:`GRID` values of φ over the range searched, with *common seeds* (each point's
+seed the same at every φ, so its time is a smooth curve in φ); a point that fails at some
+φ is left out (its curve is incomplete); log time is interpolated linearly in φ between
+the grid values, and the test is read on :data:`FINE` values of the range. Where the points'
+sensitivities barely differ from one another (:data:`MIN_SPREAD`), the times cannot
+speak and no interval is given -- the case for a control latency, whose successes take as
+long at any latency on this simulator.
+
+What it does not do: name a cause, withdraw one, or change the reported interval. It is
+read beside it, for a name already given (``attainment-lite diagnose --times-interval``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from ..runs.designs import points_design
+from ..runs.sweep import run_sweep
+from ..sim.effects import EFFECTS
+from ..space import AXES
+from ..validation import check_positive_int, check_seed
+from .times import extended_runner, has_times
+
+__all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "WIDEN", "TimeCurves", "interval_from_curves",
+           "search_range", "time_curves", "times_interval"]
+
+#: Measured successes re-simulated (at each of the GRID values of φ).
+MAX_POINTS = 40
+#: Values of φ re-simulated over the range searched (its ends included): the cost is GRID × MAX_POINTS trials.
+GRID = 7
+#: Values of φ the test is read on, between the grid values by interpolation.
+FINE = 401
+#: Complete curves (points that succeeded at every grid φ) below which the times say nothing.
+MIN_POINTS = 10
+#: Spread (10th to 90th percentile) of the points' sensitivities -- log time, end to end of the range -- below
+#: which the times say nothing (a tenth of the points may carry it: an ice friction moves only the ice trials' times).
+MIN_SPREAD = 0.01
+
+
+#: How far beyond a name's checks' range the times search, as a share of its width on each side: a calibrated
+#: interval misses the truth one time in ten by design, and the times must be able to find it there.
+WIDEN = 0.5
+
+
+def search_range(effect: str, low: float, high: float) -> tuple[float, float]:
+    """The φ the times search for a name whose checks search [``low``, ``high``]: widened by :data:`WIDEN`, kept valid."""
+    valid_low, valid_high = EFFECTS[effect].valid
+    width = float(high - low)
+    if width <= 0:  # a range of one value: a twentieth of the prior each side
+        prior_low, prior_high = EFFECTS[effect].prior
+        width = (prior_high - prior_low) / 20 / WIDEN
+    return max(valid_low, float(low) - WIDEN * width), min(valid_high, float(high) + WIDEN * width)
+
+
+@dataclass(frozen=True)
+class TimeCurves:
+    """The measured successes' log times, and the simulator's at each grid φ with common seeds (NaN: it failed)."""
+
+    effect: str
+    phis: np.ndarray       # the grid of φ re-simulated, ascending
+    simulated: np.ndarray  # points × φ, log seconds
+    robot: np.ndarray      # the measured log times of the same points, log seconds
+
+
+def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *, runner=None, n_jobs: int = 2,
+                seed: int = 0, max_points: int = MAX_POINTS, grid: int = GRID) -> TimeCurves:
+    """Re-simulate the measured successes (at most ``max_points``) at ``grid`` φ of [``low``, ``high``], one seed per point."""
+    if not np.isfinite(low) or not np.isfinite(high) or not low < high:
+        raise ValueError(f"low and high: expected finite numbers with low < high, got {low!r} and {high!r}")
+    check_positive_int(max_points, "max_points")
+    check_positive_int(grid, "grid")
+    if grid < 3:
+        raise ValueError(f"grid: expected at least 3 values of φ (two ends and one between), got {grid}")
+    if not has_times(measured):
+        raise ValueError("measured: expected a positive time_s for every success")
+    rng = np.random.default_rng(check_seed(seed))
+    wins = measured[measured["success"].astype(bool)]
+    if len(wins) > max_points:
+        wins = wins.iloc[np.sort(rng.choice(len(wins), max_points, replace=False))]
+    phis = np.linspace(float(low), float(high), grid)
+    design = points_design(wins[list(AXES)].reset_index(drop=True), seed=int(rng.integers(2**31 - 1)))
+    make = runner if runner is not None else extended_runner
+    simulated = np.full((len(wins), grid), np.nan)
+    for j, phi in enumerate(phis):  # the same design, so the same trial seeds, at every φ
+        rerun = run_sweep(design, runner=make(effect, float(phi)), n_jobs=n_jobs, progress=False)
+        ok = rerun["success"].to_numpy(bool)
+        simulated[ok, j] = np.log(rerun["time_s"].to_numpy(float)[ok])
+    robot = np.log(pd.to_numeric(wins["time_s"]).to_numpy(float))
+    return TimeCurves(effect, phis, simulated, robot)
+
+
+def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
+    """The φ of the curves' range that the rank test does not reject at 1 − ``level`` (see the module's text)."""
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level: expected a number in (0, 1), got {level!r}")
+    effect, phis = curves.effect, curves.phis
+    low, high = float(phis[0]), float(phis[-1])
+    complete = np.isfinite(curves.simulated).all(axis=1)  # a point that failed at some φ has no curve
+    simulated, robot = curves.simulated[complete], curves.robot[complete]
+    result = {"interval": None, "phi": None, "speed_factor": None, "open_low": False, "open_high": False,
+              "spoke": False, "grid": [float(v) for v in phis], "n_points": int(complete.sum()),
+              "spread": None, "level": float(level)}
+    if len(robot) < MIN_POINTS:
+        result["reason"] = (f"only {len(robot)} measured successes succeeded again at every φ re-run "
+                            f"(at least {MIN_POINTS} needed): the times cannot narrow φ")
+        return result
+    sensitivity = simulated[:, 0] - simulated[:, -1]
+    spread = float(np.subtract(*np.quantile(sensitivity, [0.9, 0.1])))
+    result["spread"] = spread
+    if spread < MIN_SPREAD:
+        result["reason"] = (f"the successes' times move alike with {effect} at every point (spread of their "
+                            f"sensitivities {spread:.3g} in log time): a speed factor explains any φ, so the times "
+                            "cannot narrow it")
+        return result
+    fine = np.linspace(low, high, FINE)
+    sim = np.stack([np.interp(fine, phis, c) for c in simulated])  # points × fine φ
+    rho, p = np.empty(FINE), np.empty(FINE)
+    for j in range(FINE):
+        rho[j], p[j] = stats.spearmanr(robot - sim[:, j], sensitivity)
+    p = np.where(np.isfinite(p), p, 1.0)  # differences all tied: nothing against this φ
+    rho = np.where(np.isfinite(rho), rho, 0.0)
+    keep = p >= 1.0 - level
+    result["spoke"] = True
+    if not keep.any():
+        result["reason"] = (f"no φ of {low:.3g}–{high:.3g} fits how the successes' times vary across points, "
+                            "whatever the robot's speed factor: the times disagree with this name's pattern")
+        return result
+    lo, hi = float(fine[keep].min()), float(fine[keep].max())
+    j = int(np.argmin(np.abs(rho)))  # where the differences stop growing with the sensitivity
+    result.update(interval=[lo, hi], phi=float(fine[j]), open_low=bool(keep[0]), open_high=bool(keep[-1]),
+                  speed_factor=float(np.exp(np.median(robot - sim[:, j]))))
+    ends = " (it reaches the end of the range searched)" if keep[0] or keep[-1] else ""
+    result["reason"] = (f"the successes' times put {effect} at {lo:.3g}–{hi:.3g}{ends}, {level:.0%} confidence "
+                        f"up to a speed factor (the robot's times {result['speed_factor']:.3f} × the re-run's at "
+                        f"{fine[j]:.3g}; {len(robot)} successes at {len(phis)} φ)")
+    return result
+
+
+def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float, *, level: float = 0.9,
+                   runner=None, n_jobs: int = 2, seed: int = 0, max_points: int = MAX_POINTS,
+                   grid: int = GRID) -> dict:
+    """The φ of ``effect`` in [``low``, ``high``] that the measured successes' times do not reject, up to a speed factor.
+
+    Parameters
+    ----------
+    measured : the measured trials (``success`` and ``time_s``; the axes of the space)
+    effect : the named catalogue effect
+    low, high : the range of φ searched (e.g. the name's interval, widened)
+    level : the confidence of the set (the test's level is 1 − ``level``)
+    runner : callable(effect, φ) -> a trial runner, optional
+        Default the simulator extended by ``effect`` at φ; a test's stand-in otherwise.
+    seed, n_jobs, max_points, grid : the successes drawn and the re-runs' seeds; workers;
+        the successes re-run; the φ re-simulated
+
+    Returns
+    -------
+    dict
+        ``interval`` ([low, high] of the φ not rejected, or None), ``phi`` (where the rank
+        correlation is nearest zero, or None), ``speed_factor`` (the robot's median time over the
+        re-run's at ``phi``), ``open_low``/``open_high`` (the set reaches an end of the range
+        searched: it may go on beyond), ``spoke`` (whether the times could narrow φ at all),
+        ``grid`` (the φ re-simulated), ``n_points`` (complete curves), ``spread`` (the
+        sensitivities' 10th to 90th percentile range), ``level`` and ``reason`` in words.
+    """
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level: expected a number in (0, 1), got {level!r}")
+    curves = time_curves(measured, effect, low, high, runner=runner, n_jobs=n_jobs, seed=seed,
+                         max_points=max_points, grid=grid)
+    return interval_from_curves(curves, level)
