@@ -50,7 +50,7 @@ from ..validation import check_positive_int, check_seed
 from .times import extended_runner, has_times
 
 __all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "WIDEN", "TimeCurves", "interval_from_curves",
-           "search_range", "time_curves", "times_interval"]
+           "raw_interval_from_curves", "search_range", "time_curves", "times_interval"]
 
 #: Measured successes re-simulated (at each of the GRID values of φ).
 MAX_POINTS = 40
@@ -162,6 +162,25 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
                         f"up to a speed factor (the robot's times {result['speed_factor']:.3f} × the re-run's at "
                         f"{fine[j]:.3g}; {len(robot)} successes at {len(phis)} φ)")
     return result
+
+
+def raw_interval_from_curves(curves: TimeCurves, level: float = 0.9) -> list[float] | None:
+    """The φ where the raw time differences are centred on zero (Wilcoxon's signed-rank test): no speed factor allowed.
+
+    The reading this module does *not* give, kept to show why: exact for a twin, it moves to a
+    wrong φ when the robot is a few per cent slower everywhere. None where every φ rejects.
+    """
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level: expected a number in (0, 1), got {level!r}")
+    complete = np.isfinite(curves.simulated).all(axis=1)
+    simulated, robot = curves.simulated[complete], curves.robot[complete]
+    if len(robot) < MIN_POINTS:
+        return None
+    fine = np.linspace(float(curves.phis[0]), float(curves.phis[-1]), FINE)
+    sim = np.stack([np.interp(fine, curves.phis, c) for c in simulated])  # points × fine φ
+    keep = np.array([stats.wilcoxon(robot - sim[:, j], zero_method="zsplit").pvalue >= 1.0 - level
+                     for j in range(FINE)])
+    return [float(fine[keep].min()), float(fine[keep].max())] if keep.any() else None
 
 
 def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float, *, level: float = 0.9,
