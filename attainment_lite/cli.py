@@ -503,7 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip re-simulating a named effect at the measured successes to check their trial times")
     g.add_argument("--times-interval", action="store_true",
                    help="also read a named effect's φ from the successes' trial times, up to a speed factor "
-                        "(re-simulates up to 40 successes at 7 values of φ)")
+                        "(re-simulates up to 40 successes seven times: five values of φ, and the two ends again)")
     g.add_argument("--no-replay", dest="replay", action="store_false",
                    help="skip replaying the measured points on the nominal simulator when the emulators see "
                         "nothing (an exact detection leg; one simulated trial per point, at most 200)")

@@ -96,9 +96,11 @@ def test_times_that_move_alike_at_every_point_say_nothing():
 def test_points_that_fail_at_some_phi_are_left_out_and_too_few_say_nothing():
     robot = np.log(np.full(12, 3.0))
     simulated = np.tile(np.linspace(1.0, 1.2, GRID), (12, 1))
+    ends = simulated[:, [0, -1]].copy()
     simulated[3:, 2] = np.nan  # nine points failed at the third φ
-    result = interval_from_curves(TimeCurves("payload", np.linspace(0, 1, GRID), simulated, robot))
-    assert result["n_points"] == 3 and not result["spoke"] and "only 3 measured successes" in result["reason"]
+    ends[0, 1] = np.nan        # and one at an end's second re-run
+    result = interval_from_curves(TimeCurves("payload", np.linspace(0, 1, GRID), simulated, robot, ends))
+    assert result["n_points"] == 2 and not result["spoke"] and "only 2 measured successes" in result["reason"]
 
 
 def test_the_search_range_widens_the_checks_range_and_stays_valid():

@@ -239,7 +239,7 @@ def explain(measured: pd.DataFrame, emulators, *, n_boot: int = 2000, seed: int 
         For a single name given, also read its φ from the successes' times up to a speed factor
         (:func:`~attainment_lite.discrepancy.time_interval.times_interval`, on the range its
         checks search, widened: :func:`~attainment_lite.discrepancy.time_interval.search_range`): reported beside the
-        interval, changing no verdict. It costs a re-run of up to 40 successes at 7 φ.
+        interval, changing no verdict. It costs seven re-runs of up to 40 successes (five φ, and the two ends again).
     time_runner, replay_runner, n_jobs : the re-simulations' runners (callable(effect, φ) -> runner
         for the named effect's, as ``time_check``'s ``runner``; the nominal one for ``replay_test``)
         and workers

@@ -23,9 +23,14 @@ distribution-free; the interval is a confidence set, not a posterior.
 
 How it is computed: the measured successes (at most :data:`MAX_POINTS`) are re-simulated
 at :data:`GRID` values of φ over the range searched, with *common seeds* (each point's
-seed the same at every φ, so its time is a smooth curve in φ); a point that fails at some
-φ is left out (its curve is incomplete); log time is interpolated linearly in φ between
-the grid values, and the test is read on :data:`FINE` values of the range. Where the points'
+seed the same at every φ, so its time is a smooth curve in φ); log time is interpolated
+between the grid values by a monotone cubic (PCHIP: a straight line between them errs by
+about as much as the set is wide, and more where a point's time moves more, which is the
+covariate), and the test is read on :data:`FINE` values of the range. The sensitivities are
+read from a second re-run of the range's two ends with *other* seeds: taken from the same
+curves, a seed's slip at one end would move both a point's sensitivity and its difference at
+nearby φ, and the two would correlate with no φ wrong. A point that fails at some φ is left
+out (its curve is incomplete). Where the points'
 sensitivities barely differ from one another (:data:`MIN_SPREAD`), the times cannot
 speak and no interval is given -- the case for a control latency, whose successes take as
 long at any latency on this simulator.
@@ -41,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 from scipy import stats
+from scipy.interpolate import PchipInterpolator
 
 from ..runs.designs import points_design
 from ..runs.sweep import run_sweep
@@ -54,8 +60,9 @@ __all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "WIDEN", "T
 
 #: Measured successes re-simulated (at each of the GRID values of φ).
 MAX_POINTS = 40
-#: Values of φ re-simulated over the range searched (its ends included): the cost is GRID × MAX_POINTS trials.
-GRID = 7
+#: Values of φ re-simulated over the range searched (its ends included); with the ends' second re-run the cost is
+#: (GRID + 2) × MAX_POINTS trials.
+GRID = 5
 #: Values of φ the test is read on, between the grid values by interpolation.
 FINE = 401
 #: Complete curves (points that succeeded at every grid φ) below which the times say nothing.
@@ -88,6 +95,7 @@ class TimeCurves:
     phis: np.ndarray       # the grid of φ re-simulated, ascending
     simulated: np.ndarray  # points × φ, log seconds
     robot: np.ndarray      # the measured log times of the same points, log seconds
+    ends: np.ndarray       # points × 2: log seconds at the grid's two ends, re-run with other seeds
 
 
 def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *, runner=None, n_jobs: int = 2,
@@ -106,15 +114,26 @@ def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *,
     if len(wins) > max_points:
         wins = wins.iloc[np.sort(rng.choice(len(wins), max_points, replace=False))]
     phis = np.linspace(float(low), float(high), grid)
-    design = points_design(wins[list(AXES)].reset_index(drop=True), seed=int(rng.integers(2**31 - 1)))
+    points = wins[list(AXES)].reset_index(drop=True)
     make = runner if runner is not None else extended_runner
-    simulated = np.full((len(wins), grid), np.nan)
-    for j, phi in enumerate(phis):  # the same design, so the same trial seeds, at every φ
-        rerun = run_sweep(design, runner=make(effect, float(phi)), n_jobs=n_jobs, progress=False)
-        ok = rerun["success"].to_numpy(bool)
-        simulated[ok, j] = np.log(rerun["time_s"].to_numpy(float)[ok])
+
+    def log_times(design, values) -> np.ndarray:
+        out = np.full((len(points), len(values)), np.nan)
+        for j, phi in enumerate(values):  # the same design, so the same trial seeds, at every φ
+            rerun = run_sweep(design, runner=make(effect, float(phi)), n_jobs=n_jobs, progress=False)
+            ok = rerun["success"].to_numpy(bool)
+            out[ok, j] = np.log(rerun["time_s"].to_numpy(float)[ok])
+        return out
+
+    simulated = log_times(points_design(points, seed=int(rng.integers(2**31 - 1))), phis)
+    ends = log_times(points_design(points, seed=int(rng.integers(2**31 - 1))), phis[[0, -1]])
     robot = np.log(pd.to_numeric(wins["time_s"]).to_numpy(float))
-    return TimeCurves(effect, phis, simulated, robot)
+    return TimeCurves(effect, phis, simulated, robot, ends)
+
+
+def _between(phis: np.ndarray, simulated: np.ndarray, fine: np.ndarray) -> np.ndarray:
+    """Each point's log time at the ``fine`` φ (points × fine), by a monotone cubic through its grid values."""
+    return PchipInterpolator(phis, simulated, axis=1)(fine)
 
 
 def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
@@ -123,8 +142,8 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
         raise ValueError(f"level: expected a number in (0, 1), got {level!r}")
     effect, phis = curves.effect, curves.phis
     low, high = float(phis[0]), float(phis[-1])
-    complete = np.isfinite(curves.simulated).all(axis=1)  # a point that failed at some φ has no curve
-    simulated, robot = curves.simulated[complete], curves.robot[complete]
+    complete = np.isfinite(curves.simulated).all(axis=1) & np.isfinite(curves.ends).all(axis=1)
+    simulated, robot, ends = curves.simulated[complete], curves.robot[complete], curves.ends[complete]
     result = {"interval": None, "phi": None, "speed_factor": None, "open_low": False, "open_high": False,
               "spoke": False, "grid": [float(v) for v in phis], "n_points": int(complete.sum()),
               "spread": None, "level": float(level)}
@@ -132,7 +151,7 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
         result["reason"] = (f"only {len(robot)} measured successes succeeded again at every φ re-run "
                             f"(at least {MIN_POINTS} needed): the times cannot narrow φ")
         return result
-    sensitivity = simulated[:, 0] - simulated[:, -1]
+    sensitivity = ends[:, 0] - ends[:, 1]  # other seeds than the curves': independent of the differences' noise
     spread = float(np.subtract(*np.quantile(sensitivity, [0.9, 0.1])))
     result["spread"] = spread
     if spread < MIN_SPREAD:
@@ -141,7 +160,7 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
                             "cannot narrow it")
         return result
     fine = np.linspace(low, high, FINE)
-    sim = np.stack([np.interp(fine, phis, c) for c in simulated])  # points × fine φ
+    sim = _between(phis, simulated, fine)
     rho, p = np.empty(FINE), np.empty(FINE)
     for j in range(FINE):
         rho[j], p[j] = stats.spearmanr(robot - sim[:, j], sensitivity)
@@ -177,7 +196,7 @@ def raw_interval_from_curves(curves: TimeCurves, level: float = 0.9) -> list[flo
     if len(robot) < MIN_POINTS:
         return None
     fine = np.linspace(float(curves.phis[0]), float(curves.phis[-1]), FINE)
-    sim = np.stack([np.interp(fine, curves.phis, c) for c in simulated])  # points × fine φ
+    sim = _between(curves.phis, simulated, fine)
     keep = np.array([stats.wilcoxon(robot - sim[:, j], zero_method="zsplit").pvalue >= 1.0 - level
                      for j in range(FINE)])
     return [float(fine[keep].min()), float(fine[keep].max())] if keep.any() else None
