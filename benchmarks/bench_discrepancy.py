@@ -410,6 +410,8 @@ def _times_interval(emulators) -> dict:
                     widths[case.effect].append((result["interval"][1] - result["interval"][0]) / (hi - lo))
                     width = widths[case.effect][-1]
             with_times[case.effect].append(width)
+            print(f"times_interval n={n} {case.effect} φ={case.phi:.4g}: {result['interval']} (slower: "
+                  f"{slower['interval']}), spoke {result['spoke']}", file=sys.stderr, flush=True)
     out.update(_rate(sum(covered), len(covered), "times_interval_coverage_90"))
     out.update(_rate(sum(covered_slower), len(covered_slower), "times_interval_coverage_90_slower"))
     out["times_interval_spoke_share"] = {e: float(np.mean(v)) for e, v in sorted(spoke.items())}
