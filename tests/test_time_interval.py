@@ -141,3 +141,31 @@ def test_the_diagnosis_reports_it_beside_the_interval_when_asked():
     assert "φ from the trial times, up to a speed factor" in report_text(report)
     assert '"times_interval"' in report_json(report)
     assert explain(measured, emulators, **kwargs)["times_interval"] is None  # only when asked
+
+
+def test_diagnose_passes_the_flag_and_prints_the_interval(tmp_path, monkeypatch, capsys):
+    import importlib
+    import json
+
+    from attainment_lite import cli
+    from attainment_lite.runs.datasets import dataset_path
+
+    explain_module = importlib.import_module("attainment_lite.discrepancy.explain")  # the package's name is the function
+    real_explain, asked = explain_module.explain, []
+
+    def fake_interval(measured, effect, low, high, **kwargs):
+        """The flag's plumbing, not the re-simulation (the tests above run it on a stand-in)."""
+        return {"interval": [2.9, 3.1], "spoke": True, "reason": f"the successes' times put {effect} at 2.9–3.1"}
+
+    def spy(*args, **kwargs):  # the CLI's call, without the pairs (tested elsewhere; a quarter of a minute)
+        asked.append(kwargs["times_interval"])
+        return real_explain(*args, **{**kwargs, "pairs": False})
+
+    monkeypatch.setattr(explain_module, "read_times_interval", fake_interval)
+    monkeypatch.setattr(explain_module, "explain", spy)
+    assert cli.main(["diagnose", str(dataset_path("measured")), "--no-gain", "--no-replay", "--no-time-check",
+                     "--n-boot", "200", "--n-jobs", "1", "--times-interval", "--json", str(tmp_path / "r.json")]) == 0
+    assert asked == [True]
+    assert "φ from the trial times, up to a speed factor: the successes' times put angle_bias at 2.9–3.1" \
+        in capsys.readouterr().out
+    assert json.loads((tmp_path / "r.json").read_text())["times_interval"]["interval"] == [2.9, 3.1]
