@@ -24,9 +24,9 @@ distribution-free; the interval is a confidence set, not a posterior.
 How it is computed: the measured successes (at most :data:`MAX_POINTS`) are re-simulated
 at :data:`GRID` values of φ over the range searched, with *common seeds* (each point's
 seed the same at every φ, so its time is a smooth curve in φ); log time is interpolated
-between the grid values by a monotone cubic (PCHIP: a straight line between them errs by
-about as much as the set is wide, and more where a point's time moves more, which is the
-covariate), and the test is read on :data:`FINE` values of the range. The sensitivities are
+between the grid values by a monotone cubic (PCHIP: from the committed torque run's curvature,
+a straight line between grid values 4 N·m apart errs by about 0.002 in log time, about what a
+tenth of a N·m moves it, and most where a point's time moves most, which is the covariate), and the test is read on :data:`FINE` values of the range. The sensitivities are
 read from a second re-run of the range's two ends with *other* seeds: taken from the same
 curves, a seed's slip at one end would move both a point's sensitivity and its difference at
 nearby φ, and the two would correlate with no φ wrong. A point that fails at some φ is left
@@ -63,15 +63,14 @@ MAX_POINTS = 40
 #: Values of φ re-simulated over the range searched (its ends included); with the ends' second re-run the cost is
 #: (GRID + 2) × MAX_POINTS trials.
 GRID = 5
-#: Values of φ the test is read on, between the grid values by interpolation.
-FINE = 401
+#: Values of φ the test is read on, between the grid values by interpolation (each end of the set is then read
+#: between two of them, where the test's p crosses its level).
+FINE = 1601
 #: Complete curves (points that succeeded at every grid φ) below which the times say nothing.
 MIN_POINTS = 10
 #: Spread (10th to 90th percentile) of the points' sensitivities -- log time, end to end of the range -- below
 #: which the times say nothing (a tenth of the points may carry it: an ice friction moves only the ice trials' times).
 MIN_SPREAD = 0.01
-
-
 #: How far beyond a name's checks' range the times search, as a share of its width on each side: a calibrated
 #: interval misses the truth one time in ten by design, and the times must be able to find it there.
 WIDEN = 0.5
@@ -136,6 +135,23 @@ def _between(phis: np.ndarray, simulated: np.ndarray, fine: np.ndarray) -> np.nd
     return PchipInterpolator(phis, simulated, axis=1)(fine)
 
 
+def _set_ends(fine: np.ndarray, p: np.ndarray, keep: np.ndarray, alpha: float) -> tuple[float, float]:
+    """The outermost φ not rejected, each end moved to where p crosses ``alpha`` towards its rejected neighbour.
+
+    Read at the fine points alone, the set would be narrower than the test's by up to a step at
+    each end (a bench case's truth, 24.22 N·m, lay 0.01 beyond such an end, 24.21).
+    """
+    first, last = int(np.flatnonzero(keep)[0]), int(np.flatnonzero(keep)[-1])
+
+    def crossing(inside: int, outside: int) -> float:
+        share = (p[inside] - alpha) / (p[inside] - p[outside])  # p falls from p[inside] >= alpha to p[outside] < alpha
+        return float(fine[inside] + share * (fine[outside] - fine[inside]))
+
+    low = crossing(first, first - 1) if first > 0 else float(fine[0])
+    high = crossing(last, last + 1) if last < len(fine) - 1 else float(fine[-1])
+    return low, high
+
+
 def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
     """The φ of the curves' range that the rank test does not reject at 1 − ``level`` (see the module's text)."""
     if not 0.0 < level < 1.0:
@@ -172,7 +188,7 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
         result["reason"] = (f"no φ of {low:.3g}–{high:.3g} fits how the successes' times vary across points, "
                             "whatever the robot's speed factor: the times disagree with this name's pattern")
         return result
-    lo, hi = float(fine[keep].min()), float(fine[keep].max())
+    lo, hi = _set_ends(fine, p, keep, 1.0 - level)
     j = int(np.argmin(np.abs(rho)))  # where the differences stop growing with the sensitivity
     result.update(interval=[lo, hi], phi=float(fine[j]), open_low=bool(keep[0]), open_high=bool(keep[-1]),
                   speed_factor=float(np.exp(np.median(robot - sim[:, j]))))
@@ -197,9 +213,9 @@ def raw_interval_from_curves(curves: TimeCurves, level: float = 0.9) -> list[flo
         return None
     fine = np.linspace(float(curves.phis[0]), float(curves.phis[-1]), FINE)
     sim = _between(curves.phis, simulated, fine)
-    keep = np.array([stats.wilcoxon(robot - sim[:, j], zero_method="zsplit").pvalue >= 1.0 - level
-                     for j in range(FINE)])
-    return [float(fine[keep].min()), float(fine[keep].max())] if keep.any() else None
+    p = np.array([stats.wilcoxon(robot - sim[:, j], zero_method="zsplit").pvalue for j in range(FINE)])
+    keep = p >= 1.0 - level
+    return list(_set_ends(fine, p, keep, 1.0 - level)) if keep.any() else None
 
 
 def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float, *, level: float = 0.9,
