@@ -122,8 +122,11 @@ TARGETS = {
     "off_catalogue_wrong_name_rate_n600": "<= 0.2",
     # the part ``times_interval`` (φ from the successes' times, up to a speed factor), written 2026-12-25
     # before its first run: its 90 % set's coverage where the times spoke, with the robot's times as
-    # simulated and 3 % slower everywhere; each effect's median width (the times' interval where they
-    # spoke, the posterior's elsewhere) against the pre-#24 width
+    # simulated and 3 % slower on average with a factor of its own per trial (the "slower" key: until
+    # its first full run it meant 3 % slower everywhere, which the rank test reads identically by
+    # construction -- a figure that could not fail; redefined before any case had run with it);
+    # each effect's median width (the times' interval where they spoke, the posterior's elsewhere)
+    # against the pre-#24 width
     "times_interval_coverage_90": "in [0.85, 0.95]", "times_interval_coverage_90_slower": ">= 0.85",
     "median_interval_width_with_times_ratio_max": "<= 0.5",
 }
@@ -374,8 +377,13 @@ def _information(emulators) -> dict:
             "width_target_attainable": {e: bound[e]["joint"] <= target[e] for e in bound}}
 
 
-#: The robot's speed factor the times' interval must stand (its times this much slower than the simulator's, everywhere).
-SLOWER = 1.03
+#: The robots the times' interval must stand: 3 % slower than the simulator on average, with a factor of each trial's
+#: own (log-normal, this spread: a robot whose speed varies more from trial to trial than the simulator's). A factor
+#: shared by every trial is not among them: the rank test reads it identically by construction.
+SLOWER, SLOWER_SPREAD = 1.03, 0.02
+#: A robot slower on ice only (its wheels' grip on the patch differs): a discrepancy that varies across the ramp
+#: settings, which the interval does not allow for; its coverage is reported to show what that costs (no target).
+SLOWER_ON_ICE = 1.03
 
 
 def _times_interval(emulators) -> dict:
@@ -384,12 +392,13 @@ def _times_interval(emulators) -> dict:
     For each case the true effect's own row of :func:`fit_effects` (with the reasons, as the
     diagnosis reads them) gives the range its checks search; the times' interval searches it
     widened (:func:`~attainment_lite.discrepancy.time_interval.search_range`), on one set of
-    re-simulated curves read twice: with the case's times as simulated, and 3 % slower everywhere
-    (:data:`SLOWER`; a robot whose motors or wheels differ a little from the simulator's). The
-    coverage counts the cases where the times spoke; the width is a fraction of the prior's range.
+    re-simulated curves read three times: with the case's times as simulated; 3 % slower on average
+    with a factor of each trial's own (:data:`SLOWER`, :data:`SLOWER_SPREAD`); and 3 % slower on
+    ice only (:data:`SLOWER_ON_ICE`, reported without a target). The coverage counts the cases where
+    the times spoke; the width is a fraction of the prior's range.
     """
     reasons = load_reason_model()
-    out, covered, covered_slower, spoke = {}, [], [], defaultdict(list)
+    out, covered, covered_slower, covered_ice, spoke = {}, [], [], [], defaultdict(list)
     widths, with_times = defaultdict(list), defaultdict(list)
     for n in (150, 300):
         for case, measured in trust_cases.catalogue_cases(n)[: 4 if QUICK else None]:
@@ -399,21 +408,27 @@ def _times_interval(emulators) -> dict:
             curves = time_curves(measured, case.effect, *search_range(case.effect, own.check_low, own.check_high),
                                  seed=6)
             result = interval_from_curves(curves)
-            slower = interval_from_curves(replace(curves, robot=curves.robot + np.log(SLOWER)))
+            own_factor = np.random.default_rng([trust_cases.TRUST_SEED, n, case.seed]).normal(
+                np.log(SLOWER), SLOWER_SPREAD, len(curves.robot))
+            slower = interval_from_curves(replace(curves, robot=curves.robot + own_factor))
+            on_ice = curves.points["ice"].to_numpy(bool)
+            iced = interval_from_curves(replace(curves, robot=curves.robot + np.log(SLOWER_ON_ICE) * on_ice))
             spoke[case.effect].append(result["spoke"])
             width = (own.phi_high - own.phi_low) / (hi - lo)
             if result["spoke"]:
                 inside = lambda r: r["interval"] is not None and r["interval"][0] <= case.phi <= r["interval"][1]  # noqa: E731
                 covered.append(inside(result))
                 covered_slower.append(inside(slower))
+                covered_ice.append(inside(iced))
                 if result["interval"] is not None:
                     widths[case.effect].append((result["interval"][1] - result["interval"][0]) / (hi - lo))
                     width = widths[case.effect][-1]
             with_times[case.effect].append(width)
             print(f"times_interval n={n} {case.effect} φ={case.phi:.4g}: {result['interval']} (slower: "
-                  f"{slower['interval']}), spoke {result['spoke']}", file=sys.stderr, flush=True)
+                  f"{slower['interval']}; on ice: {iced['interval']}), spoke {result['spoke']}", file=sys.stderr, flush=True)
     out.update(_rate(sum(covered), len(covered), "times_interval_coverage_90"))
     out.update(_rate(sum(covered_slower), len(covered_slower), "times_interval_coverage_90_slower"))
+    out.update(_rate(sum(covered_ice), len(covered_ice), "times_interval_coverage_90_slower_on_ice"))
     out["times_interval_spoke_share"] = {e: float(np.mean(v)) for e, v in sorted(spoke.items())}
     out["times_interval_median_width"] = {e: float(np.median(v)) for e, v in sorted(widths.items())}
     out["median_interval_width_with_times"] = {e: float(np.median(v)) for e, v in sorted(with_times.items())}

@@ -99,7 +99,8 @@ def test_points_that_fail_at_some_phi_are_left_out_and_too_few_say_nothing():
     ends = simulated[:, [0, -1]].copy()
     simulated[3:, 2] = np.nan  # nine points failed at the third φ
     ends[0, 1] = np.nan        # and one at an end's second re-run
-    result = interval_from_curves(TimeCurves("payload", np.linspace(0, 1, GRID), simulated, robot, ends))
+    points = pd.DataFrame({axis: np.zeros(12) for axis in AXES})
+    result = interval_from_curves(TimeCurves("payload", np.linspace(0, 1, GRID), simulated, robot, ends, points))
     assert result["n_points"] == 2 and not result["spoke"] and "only 2 measured successes" in result["reason"]
 
 

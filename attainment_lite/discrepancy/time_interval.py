@@ -95,6 +95,7 @@ class TimeCurves:
     simulated: np.ndarray  # points × φ, log seconds
     robot: np.ndarray      # the measured log times of the same points, log seconds
     ends: np.ndarray       # points × 2: log seconds at the grid's two ends, re-run with other seeds
+    points: pd.DataFrame   # the measured successes re-run, in the rows' order (the axes of the space)
 
 
 def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *, runner=None, n_jobs: int = 2,
@@ -127,7 +128,7 @@ def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *,
     simulated = log_times(points_design(points, seed=int(rng.integers(2**31 - 1))), phis)
     ends = log_times(points_design(points, seed=int(rng.integers(2**31 - 1))), phis[[0, -1]])
     robot = np.log(pd.to_numeric(wins["time_s"]).to_numpy(float))
-    return TimeCurves(effect, phis, simulated, robot, ends)
+    return TimeCurves(effect, phis, simulated, robot, ends, points)
 
 
 def _between(phis: np.ndarray, simulated: np.ndarray, fine: np.ndarray) -> np.ndarray:
