@@ -1,13 +1,14 @@
 """A named cause's φ read from its successes' times, robust to a robot that is uniformly faster or slower.
 
-Success and reasons leave a torque limit's 90 % interval about 5 N·m wide, while the
-time a success takes moves with it by a few per cent over that range, and on this
-simulator a success's time at a point is nearly fixed (seed to seed a few tenths of a per
-cent). Read raw, the times would pin φ to a fraction of that interval -- *if* the
+Success and reasons leave a torque limit's 90 % interval about 8 N·m wide (the benchmark's
+median, 0.115 of the prior's range), while the time a success takes moves with it by a few
+per cent over that range, and on this simulator a success's time at a point is nearly fixed
+(seed to seed, mostly within half a per cent). Read raw, the times would pin φ to a fraction of that interval -- *if* the
 simulator's time were right to a fraction of a per cent, which no robot's is: a set
 inverted from the raw time differences (:mod:`~attainment_lite.discrepancy.times`' test at
 every φ) moves to a wrong φ when the robot is 3 % slower everywhere (measured on the
-committed ``effects`` run, a torque limit of 25 N·m: the raw test's set went to 23 N·m).
+committed ``effects`` run, a torque limit of 25 N·m: the raw set went to 22.1–23.3 N·m, the one
+read up to a speed factor stayed at 24.86–25.00).
 
 So the times enter through a constrained discrepancy (as Brynjarsdóttir & O'Hagan 2014
 advise, a discrepancy that cannot mimic the parameter): the robot's log time at a measured
@@ -52,7 +53,7 @@ from ..runs.designs import points_design
 from ..runs.sweep import run_sweep
 from ..sim.effects import EFFECTS
 from ..space import AXES
-from ..validation import check_positive_int, check_seed
+from ..validation import check_positive_int, check_probability, check_real, check_seed
 from .times import extended_runner, has_times
 
 __all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "WIDEN", "TimeCurves", "interval_from_curves",
@@ -101,12 +102,11 @@ class TimeCurves:
 def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *, runner=None, n_jobs: int = 2,
                 seed: int = 0, max_points: int = MAX_POINTS, grid: int = GRID) -> TimeCurves:
     """Re-simulate the measured successes (at most ``max_points``) at ``grid`` φ of [``low``, ``high``], one seed per point."""
-    if not np.isfinite(low) or not np.isfinite(high) or not low < high:
-        raise ValueError(f"low and high: expected finite numbers with low < high, got {low!r} and {high!r}")
+    low, high = check_real(low, "low"), check_real(high, "high")
+    if not low < high:
+        raise ValueError(f"low and high: expected low < high, got {low!r} and {high!r}")
     check_positive_int(max_points, "max_points")
-    check_positive_int(grid, "grid")
-    if grid < 3:
-        raise ValueError(f"grid: expected at least 3 values of φ (two ends and one between), got {grid}")
+    check_positive_int(grid, "grid", minimum=3, why="two ends and one between")
     if not has_times(measured):
         raise ValueError("measured: expected a positive time_s for every success")
     rng = np.random.default_rng(check_seed(seed))
@@ -155,8 +155,7 @@ def _set_ends(fine: np.ndarray, p: np.ndarray, keep: np.ndarray, alpha: float) -
 
 def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
     """The φ of the curves' range that the rank test does not reject at 1 − ``level`` (see the module's text)."""
-    if not 0.0 < level < 1.0:
-        raise ValueError(f"level: expected a number in (0, 1), got {level!r}")
+    level = check_probability(level, "level")
     effect, phis = curves.effect, curves.phis
     low, high = float(phis[0]), float(phis[-1])
     complete = np.isfinite(curves.simulated).all(axis=1) & np.isfinite(curves.ends).all(axis=1)
@@ -193,8 +192,8 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
     j = int(np.argmin(np.abs(rho)))  # where the differences stop growing with the sensitivity
     result.update(interval=[lo, hi], phi=float(fine[j]), open_low=bool(keep[0]), open_high=bool(keep[-1]),
                   speed_factor=float(np.exp(np.median(robot - sim[:, j]))))
-    ends = " (it reaches the end of the range searched)" if keep[0] or keep[-1] else ""
-    result["reason"] = (f"the successes' times put {effect} at {lo:.3g}–{hi:.3g}{ends}, {level:.0%} confidence "
+    at_end = " (it reaches the end of the range searched)" if keep[0] or keep[-1] else ""
+    result["reason"] = (f"the successes' times put {effect} at {lo:.3g}–{hi:.3g}{at_end}, {level:.0%} confidence "
                         f"up to a speed factor (the robot's times {result['speed_factor']:.3f} × the re-run's at "
                         f"{fine[j]:.3g}; {len(robot)} successes at {len(phis)} φ)")
     return result
@@ -206,8 +205,7 @@ def raw_interval_from_curves(curves: TimeCurves, level: float = 0.9) -> list[flo
     The reading this module does *not* give, kept to show why: exact for a twin, it moves to a
     wrong φ when the robot is a few per cent slower everywhere. None where every φ rejects.
     """
-    if not 0.0 < level < 1.0:
-        raise ValueError(f"level: expected a number in (0, 1), got {level!r}")
+    level = check_probability(level, "level")
     complete = np.isfinite(curves.simulated).all(axis=1)
     simulated, robot = curves.simulated[complete], curves.robot[complete]
     if len(robot) < MIN_POINTS:
@@ -245,8 +243,7 @@ def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float,
         ``grid`` (the φ re-simulated), ``n_points`` (complete curves), ``spread`` (the
         sensitivities' 10th to 90th percentile range), ``level`` and ``reason`` in words.
     """
-    if not 0.0 < level < 1.0:
-        raise ValueError(f"level: expected a number in (0, 1), got {level!r}")
+    level = check_probability(level, "level")
     curves = time_curves(measured, effect, low, high, runner=runner, n_jobs=n_jobs, seed=seed,
                          max_points=max_points, grid=grid)
     return interval_from_curves(curves, level)
