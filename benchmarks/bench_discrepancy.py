@@ -394,13 +394,15 @@ def _times_interval(emulators) -> dict:
     widened (:func:`~attainment_lite.discrepancy.time_interval.search_range`), on one set of
     re-simulated curves read three times: with the case's times as simulated; 3 % slower on average
     with a factor of each trial's own (:data:`SLOWER`, :data:`SLOWER_SPREAD`); and 3 % slower on
-    ice only (:data:`SLOWER_ON_ICE`, reported without a target). The coverage counts the cases where
-    the times spoke; the width is a fraction of the prior's range.
+    ice only (:data:`SLOWER_ON_ICE`, reported without a target); and, as simulated, with Spearman's rank
+    test in place of the sign-flip one (reported, no target). The coverage counts the cases where the
+    times spoke; the width is a fraction of the prior's range. ``ATTAINMENT_BENCH_TIMES_N=150``: one n only.
     """
     reasons = load_reason_model()
-    out, covered, covered_slower, covered_ice, spoke = {}, [], [], [], defaultdict(list)
+    out, covered, covered_slower, covered_ice, covered_ranks, spoke = {}, [], [], [], [], defaultdict(list)
     widths, with_times = defaultdict(list), defaultdict(list)
-    for n in (150, 300):
+    only = os.environ.get("ATTAINMENT_BENCH_TIMES_N")  # e.g. "150": one n only
+    for n in [int(v) for v in only.split(",")] if only else (150, 300):
         for case, measured in trust_cases.catalogue_cases(n)[: 4 if QUICK else None]:
             rows = fit_effects(measured, emulators, seed=0, reasons=reasons if has_reasons(measured) else None)
             own = rows.set_index("effect").loc[case.effect]
@@ -420,6 +422,7 @@ def _times_interval(emulators) -> dict:
                 covered.append(inside(result))
                 covered_slower.append(inside(slower))
                 covered_ice.append(inside(iced))
+                covered_ranks.append(inside(interval_from_curves(curves, test="spearman")))
                 if result["interval"] is not None:
                     widths[case.effect].append((result["interval"][1] - result["interval"][0]) / (hi - lo))
                     width = widths[case.effect][-1]
@@ -429,6 +432,7 @@ def _times_interval(emulators) -> dict:
     out.update(_rate(sum(covered), len(covered), "times_interval_coverage_90"))
     out.update(_rate(sum(covered_slower), len(covered_slower), "times_interval_coverage_90_slower"))
     out.update(_rate(sum(covered_ice), len(covered_ice), "times_interval_coverage_90_slower_on_ice"))
+    out.update(_rate(sum(covered_ranks), len(covered_ranks), "times_interval_coverage_90_spearman"))  # the rank test
     out["times_interval_spoke_share"] = {e: float(np.mean(v)) for e, v in sorted(spoke.items())}
     out["times_interval_median_width"] = {e: float(np.median(v)) for e, v in sorted(widths.items())}
     out["median_interval_width_with_times"] = {e: float(np.median(v)) for e, v in sorted(with_times.items())}

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from attainment_lite.discrepancy.time_interval import (GRID, MAX_POINTS, TimeCurves, interval_from_curves,
+from attainment_lite.discrepancy.time_interval import (GRID, MAX_POINTS, REFINE, TimeCurves, interval_from_curves,
                                                        raw_interval_from_curves, search_range, time_curves,
                                                        times_interval)
 from attainment_lite.runs.designs import sobol_design
@@ -60,7 +60,10 @@ def test_the_times_put_phi_in_a_narrow_interval_around_the_truth():
     assert lo <= 5.0 <= hi and hi - lo < 0.5, result["reason"]  # a tenth of the 4 searched
     assert not result["open_low"] and not result["open_high"]
     assert abs(result["phi"] - 5.0) < 0.25 and abs(result["speed_factor"] - 1.0) < 0.01
-    assert result["grid"] == pytest.approx(list(np.linspace(3.0, 7.0, GRID)))
+    coarse = np.linspace(3.0, 7.0, GRID)  # then REFINE more around the first set, inside the range
+    grid = np.array(result["grid"])
+    assert np.isclose(coarse[:, None], grid[None, :]).any(axis=1).all() and len(grid) == GRID + REFINE
+    assert np.all(np.diff(grid) > 0) and (np.abs(grid - 5.0) < 1.0).sum() >= REFINE  # a coarse step is 1
 
 
 def test_a_robot_slower_everywhere_gets_the_same_phi_and_its_speed_factor():

@@ -42,7 +42,7 @@ read beside it, for a name already given (``attainment-lite diagnose --times-int
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -56,14 +56,18 @@ from ..space import AXES
 from ..validation import check_positive_int, check_probability, check_real, check_seed
 from .times import extended_runner, has_times
 
-__all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "WIDEN", "TimeCurves", "interval_from_curves",
+__all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "REFINE", "WIDEN", "TimeCurves", "interval_from_curves",
            "raw_interval_from_curves", "search_range", "time_curves", "times_interval"]
 
 #: Measured successes re-simulated (at each of the GRID values of φ).
 MAX_POINTS = 40
-#: Values of φ re-simulated over the range searched (its ends included); with the ends' second re-run the cost is
-#: (GRID + 2) × MAX_POINTS trials.
+#: Values of φ re-simulated over the range searched (its ends included), then REFINE more around the set they give,
+#: and the range's two ends again with other seeds: (GRID + REFINE + 2) × MAX_POINTS trials at most.
 GRID = 5
+#: Values of φ re-simulated around the first reading's set (the set widened by its width each side): PCHIP between
+#: coarse values 10 kg apart moved a payload's set by 0.2-0.4 kg against values 5 kg apart, and on the benchmark's
+#: first 23 cases the single-stage set held the truth in 18 (three payloads missed).
+REFINE = 3
 #: Values of φ the test is read on, between the grid values by interpolation (each end of the set is then read
 #: between two of them, where the test's p crosses its level).
 FINE = 1601
@@ -100,13 +104,15 @@ class TimeCurves:
 
 
 def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *, runner=None, n_jobs: int = 2,
-                seed: int = 0, max_points: int = MAX_POINTS, grid: int = GRID) -> TimeCurves:
-    """Re-simulate the measured successes (at most ``max_points``) at ``grid`` φ of [``low``, ``high``], one seed per point."""
+                seed: int = 0, max_points: int = MAX_POINTS, grid: int = GRID, refine: int = REFINE) -> TimeCurves:
+    """Re-simulate the measured successes (at most ``max_points``) at ``grid`` φ of [``low``, ``high``], one seed per
+    point, then at ``refine`` more around the set those give (none: ``refine=0``), and the ends again with other seeds."""
     low, high = check_real(low, "low"), check_real(high, "high")
     if not low < high:
         raise ValueError(f"low and high: expected low < high, got {low!r} and {high!r}")
     check_positive_int(max_points, "max_points")
     check_positive_int(grid, "grid", minimum=3, why="two ends and one between")
+    check_positive_int(refine, "refine", minimum=0)
     if not has_times(measured):
         raise ValueError("measured: expected a positive time_s for every success")
     rng = np.random.default_rng(check_seed(seed))
@@ -125,10 +131,35 @@ def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *,
             out[ok, j] = np.log(rerun["time_s"].to_numpy(float)[ok])
         return out
 
-    simulated = log_times(points_design(points, seed=int(rng.integers(2**31 - 1))), phis)
+    design = points_design(points, seed=int(rng.integers(2**31 - 1)))
+    simulated = log_times(design, phis)
     ends = log_times(points_design(points, seed=int(rng.integers(2**31 - 1))), phis[[0, -1]])
     robot = np.log(pd.to_numeric(wins["time_s"]).to_numpy(float))
-    return TimeCurves(effect, phis, simulated, robot, ends, points)
+    curves = TimeCurves(effect, phis, simulated, robot, ends, points)
+    window = _refine_window(curves) if refine else None
+    if window is None:
+        return curves
+    extra = np.linspace(*window, refine + 2)[1:-1]  # inside the window: its ends are near values already run
+    extra = extra[~np.isclose(extra[:, None], phis[None, :]).any(axis=1)]
+    order = np.argsort(np.concatenate([phis, extra]))
+    both = np.concatenate([simulated, log_times(design, extra)], axis=1)  # the same design: the same seeds
+    return replace(curves, phis=np.concatenate([phis, extra])[order], simulated=both[:, order])
+
+
+def _refine_window(curves: TimeCurves) -> tuple[float, float] | None:
+    """Where a second stage of φ goes: the first reading's 90 % set widened by its width each side (or by a
+    twentieth of the range around the φ the test rejects least, where no φ is kept); None where the times cannot speak."""
+    read = _read(curves, 0.9)
+    if read is None or not read["result"]["spoke"]:
+        return None
+    low, high = float(curves.phis[0]), float(curves.phis[-1])
+    floor = (high - low) / 20
+    if read["result"]["interval"] is not None:
+        a, b = read["result"]["interval"]
+    else:
+        a = b = float(read["fine"][int(np.argmax(read["p"]))])
+    width = max(b - a, floor)
+    return max(low, a - width), min(high, b + width)
 
 
 def _between(phis: np.ndarray, simulated: np.ndarray, fine: np.ndarray) -> np.ndarray:
@@ -153,9 +184,39 @@ def _set_ends(fine: np.ndarray, p: np.ndarray, keep: np.ndarray, alpha: float) -
     return low, high
 
 
-def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
-    """The φ of the curves' range that the rank test does not reject at 1 − ``level`` (see the module's text)."""
-    level = check_probability(level, "level")
+#: Sign flips of the sign-flip test (its p is read to about ±0.01 at 0.1).
+FLIPS = 1999
+
+
+def _spearman(d: np.ndarray, sensitivity: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Spearman's ρ of each column of ``d`` (points × φ) with the sensitivities, and its p: exact for exchangeable d."""
+    rho, p = np.empty(d.shape[1]), np.empty(d.shape[1])
+    for j in range(d.shape[1]):
+        rho[j], p[j] = stats.spearmanr(d[:, j], sensitivity)
+    return np.where(np.isfinite(rho), rho, 0.0), np.where(np.isfinite(p), p, 1.0)  # all tied: nothing against φ
+
+
+def _sign_flip(d: np.ndarray, sensitivity: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """The slope of each column of ``d`` (points × φ) on the sensitivities' centred ranks, and its sign-flip p.
+
+    Under the true φ each d_i minus the shared offset is the difference of two draws of one
+    law at its point -- symmetric about zero, at a scale of its own (a point near a slip
+    scatters, one far from any is nearly exact) -- so flipping the signs of the residuals keeps
+    their law, whatever each point's scale: the test is exact but for the offset's estimate (the
+    median), where ranks (Spearman) assume one scale for all and reject the truth too often.
+    """
+    centred = stats.rankdata(sensitivity) - (len(sensitivity) + 1) / 2
+    residual = d - np.median(d, axis=0)
+    observed = centred @ residual
+    signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=(FLIPS, len(centred)))
+    flipped = (signs * centred) @ residual
+    p = (1 + (np.abs(flipped) >= np.abs(observed) - 1e-12).sum(axis=0)) / (FLIPS + 1)
+    scale = np.sqrt((centred ** 2) @ residual ** 2)
+    return np.divide(observed, scale, out=np.zeros_like(observed), where=scale > 0), p
+
+
+def _read(curves: TimeCurves, level: float, test: str = "sign_flip", seed: int = 0) -> dict | None:
+    """The rank test along the curves' range: the result's fields, and the fine φ with their p and ρ (None: no test)."""
     effect, phis = curves.effect, curves.phis
     low, high = float(phis[0]), float(phis[-1])
     complete = np.isfinite(curves.simulated).all(axis=1) & np.isfinite(curves.ends).all(axis=1)
@@ -163,10 +224,11 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
     result = {"interval": None, "phi": None, "speed_factor": None, "open_low": False, "open_high": False,
               "spoke": False, "grid": [float(v) for v in phis], "n_points": int(complete.sum()),
               "spread": None, "level": float(level)}
+    out = {"result": result, "fine": None, "p": None}
     if len(robot) < MIN_POINTS:
         result["reason"] = (f"only {len(robot)} measured successes succeeded again at every φ re-run "
                             f"(at least {MIN_POINTS} needed): the times cannot narrow φ")
-        return result
+        return out
     sensitivity = ends[:, 0] - ends[:, 1]  # other seeds than the curves': independent of the differences' noise
     spread = float(np.subtract(*np.quantile(sensitivity, [0.9, 0.1])))
     result["spread"] = spread
@@ -174,29 +236,38 @@ def interval_from_curves(curves: TimeCurves, level: float = 0.9) -> dict:
         result["reason"] = (f"the successes' times move alike with {effect} at every point (spread of their "
                             f"sensitivities {spread:.3g} in log time): a speed factor explains any φ, so the times "
                             "cannot narrow it")
-        return result
+        return out
     fine = np.linspace(low, high, FINE)
     sim = _between(phis, simulated, fine)
-    rho, p = np.empty(FINE), np.empty(FINE)
-    for j in range(FINE):
-        rho[j], p[j] = stats.spearmanr(robot - sim[:, j], sensitivity)
-    p = np.where(np.isfinite(p), p, 1.0)  # differences all tied: nothing against this φ
-    rho = np.where(np.isfinite(rho), rho, 0.0)
+    rho, p = (_spearman if test == "spearman" else _sign_flip)(robot[:, None] - sim, sensitivity, seed)
+    out.update(fine=fine, p=p)
     keep = p >= 1.0 - level
     result["spoke"] = True
     if not keep.any():
         result["reason"] = (f"no φ of {low:.3g}–{high:.3g} fits how the successes' times vary across points, "
                             "whatever the robot's speed factor: the times disagree with this name's pattern")
-        return result
+        return out
     lo, hi = _set_ends(fine, p, keep, 1.0 - level)
-    j = int(np.argmin(np.abs(rho)))  # where the differences stop growing with the sensitivity
+    j = int(np.argmin(np.abs(rho)))  # where the differences stop growing with the sensitivity (ρ: a standardised slope)
     result.update(interval=[lo, hi], phi=float(fine[j]), open_low=bool(keep[0]), open_high=bool(keep[-1]),
                   speed_factor=float(np.exp(np.median(robot - sim[:, j]))))
     at_end = " (it reaches the end of the range searched)" if keep[0] or keep[-1] else ""
     result["reason"] = (f"the successes' times put {effect} at {lo:.3g}–{hi:.3g}{at_end}, {level:.0%} confidence "
                         f"up to a speed factor (the robot's times {result['speed_factor']:.3f} × the re-run's at "
                         f"{fine[j]:.3g}; {len(robot)} successes at {len(phis)} φ)")
-    return result
+    return out
+
+
+def interval_from_curves(curves: TimeCurves, level: float = 0.9, *, test: str = "sign_flip", seed: int = 0) -> dict:
+    """The φ of the curves' range that the test does not reject at 1 − ``level`` (see the module's text).
+
+    ``test``: ``"sign_flip"`` (the default: exact whatever each point's scale) or ``"spearman"``
+    (ranks: exact only where every point's times scatter alike; kept for the comparison).
+    ``seed`` draws the sign flips.
+    """
+    if test not in ("sign_flip", "spearman"):
+        raise ValueError(f"test: expected 'sign_flip' or 'spearman', got {test!r}")
+    return _read(curves, check_probability(level, "level"), test, check_seed(seed))["result"]
 
 
 def raw_interval_from_curves(curves: TimeCurves, level: float = 0.9) -> list[float] | None:
@@ -219,7 +290,7 @@ def raw_interval_from_curves(curves: TimeCurves, level: float = 0.9) -> list[flo
 
 def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float, *, level: float = 0.9,
                    runner=None, n_jobs: int = 2, seed: int = 0, max_points: int = MAX_POINTS,
-                   grid: int = GRID) -> dict:
+                   grid: int = GRID, refine: int = REFINE) -> dict:
     """The φ of ``effect`` in [``low``, ``high``] that the measured successes' times do not reject, up to a speed factor.
 
     Parameters
@@ -230,8 +301,8 @@ def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float,
     level : the confidence of the set (the test's level is 1 − ``level``)
     runner : callable(effect, φ) -> a trial runner, optional
         Default the simulator extended by ``effect`` at φ; a test's stand-in otherwise.
-    seed, n_jobs, max_points, grid : the successes drawn and the re-runs' seeds; workers;
-        the successes re-run; the φ re-simulated
+    seed, n_jobs, max_points, grid, refine : the successes drawn and the re-runs' seeds; workers;
+        the successes re-run; the φ re-simulated over the range, and then around the first set
 
     Returns
     -------
@@ -245,5 +316,5 @@ def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float,
     """
     level = check_probability(level, "level")
     curves = time_curves(measured, effect, low, high, runner=runner, n_jobs=n_jobs, seed=seed,
-                         max_points=max_points, grid=grid)
+                         max_points=max_points, grid=grid, refine=refine)
     return interval_from_curves(curves, level)
