@@ -50,9 +50,9 @@ def _stand_in(effect, phi):
 
 
 def test_the_times_put_phi_in_a_narrow_interval_around_the_truth():
-    # The 90 % set misses one time in ten by design (it covered 5 in 0.883 of 60 seeds of this stand-in), and
-    # this seed's is a miss (5.04-5.15; the rank test's p at 5 is 0.007, so its 99 % set misses too): a test
-    # that must pass on every run reads the 99.9 % set. (Set after seeing those two misses, 2026-12-25.)
+    # The 90 % set misses one time in ten by design (the first form, Spearman's ranks on one stage, covered 5 in
+    # 0.883 of 60 seeds of this stand-in, and missed at this seed: 5.04-5.15, and at 99 % too, p = 0.007 at 5): a
+    # test that must pass on every run reads the 99.9 % set. (Set after seeing those two misses, 2026-12-25.)
     result = times_interval(_measured(AngleTimedRunner(5.0)), "payload", 3.0, 7.0, level=0.999, runner=_stand_in,
                             n_jobs=1)
     assert result["spoke"] and result["n_points"] >= 20

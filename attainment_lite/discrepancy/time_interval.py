@@ -8,7 +8,7 @@ simulator's time were right to a fraction of a per cent, which no robot's is: a 
 inverted from the raw time differences (:mod:`~attainment_lite.discrepancy.times`' test at
 every φ) moves to a wrong φ when the robot is 3 % slower everywhere (measured on the
 committed ``effects`` run, a torque limit of 25 N·m: the raw set went to 22.1–23.3 N·m, the one
-read up to a speed factor stayed at 24.86–25.00).
+read up to a speed factor stayed at 24.66–25.05).
 
 So the times enter through a constrained discrepancy (as Brynjarsdóttir & O'Hagan 2014
 advise, a discrepancy that cannot mimic the parameter): the robot's log time at a measured
@@ -17,10 +17,14 @@ e^b, shared by every trial -- plus noise. A uniform offset cannot tell φ, so φ
 from *how the differences vary across points*: where φ is wrong, the difference
 d_i(φ) = log t_robot,i − log t_sim,i(φ) grows with how much point i's time moves with φ
 (its sensitivity s_i), and at the true φ it does not, whatever b is. The test at each φ is
-Spearman's rank correlation of d_i(φ) with s_i; the set of φ it does not reject at
-1 − ``level`` is the interval. With the true φ the d_i are independent draws of one law
-(the robot's noise minus a fresh re-run's), so the ranks are exchangeable and the test is
-distribution-free; the interval is a confidence set, not a posterior.
+a sign-flip test of the slope of d_i(φ) − median on the centred ranks of s_i; the set of φ
+it does not reject at 1 − ``level`` is the interval. With the true φ each d_i − b is the
+difference of two independent draws of one law at its point (the robot's and a fresh
+re-run's), so it is symmetric about zero at a scale of its own, and flipping signs keeps its
+law: the test is exact but for b's estimate. (Spearman's rank correlation, the first form,
+assumes one scale for every point; points near a slip scatter far more than the rest, and
+its set missed the truth more often than one time in ten.) The interval is a confidence
+set, not a posterior.
 
 How it is computed: the measured successes (at most :data:`MAX_POINTS`) are re-simulated
 at :data:`GRID` values of φ over the range searched, with *common seeds* (each point's
