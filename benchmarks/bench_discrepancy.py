@@ -410,6 +410,11 @@ def _times_interval(emulators) -> dict:
             curves = time_curves(measured, case.effect, *search_range(case.effect, own.check_low, own.check_high),
                                  seed=6)
             result = interval_from_curves(curves)
+            stored = CASES_DIR.parent / "times_curves"  # the re-runs, kept so another reading costs no simulation
+            stored.mkdir(parents=True, exist_ok=True)
+            np.savez(stored / f"n{n}_{case.effect}_{case.phi:.6g}.npz", phis=curves.phis, simulated=curves.simulated,
+                     robot=curves.robot, ends=curves.ends, ice=curves.points["ice"].to_numpy(), step_s=curves.step_s,
+                     truth=case.phi)
             own_factor = np.random.default_rng([trust_cases.TRUST_SEED, n, case.seed]).normal(
                 np.log(SLOWER), SLOWER_SPREAD, len(curves.robot))
             slower = interval_from_curves(replace(curves, robot=curves.robot + own_factor))

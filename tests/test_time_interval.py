@@ -54,7 +54,7 @@ def test_the_times_put_phi_in_a_narrow_interval_around_the_truth():
     # 0.883 of 60 seeds of this stand-in, and missed at this seed: 5.04-5.15, and at 99 % too, p = 0.007 at 5): a
     # test that must pass on every run reads the 99.9 % set. (Set after seeing those two misses, 2026-12-25.)
     result = times_interval(_measured(AngleTimedRunner(5.0)), "payload", 3.0, 7.0, level=0.999, runner=_stand_in,
-                            n_jobs=1)
+                            n_jobs=1, clock_step_s=0.0)
     assert result["spoke"] and result["n_points"] >= 20
     lo, hi = result["interval"]
     assert lo <= 5.0 <= hi and hi - lo < 0.5, result["reason"]  # a tenth of the 4 searched
@@ -68,13 +68,13 @@ def test_the_times_put_phi_in_a_narrow_interval_around_the_truth():
 
 def test_a_robot_slower_everywhere_gets_the_same_phi_and_its_speed_factor():
     slower = _measured(AngleTimedRunner(5.0, factor=1.05))
-    result = times_interval(slower, "payload", 3.0, 7.0, level=0.999, runner=_stand_in, n_jobs=1)
+    result = times_interval(slower, "payload", 3.0, 7.0, level=0.999, runner=_stand_in, n_jobs=1, clock_step_s=0.0)
     lo, hi = result["interval"]
     assert lo <= 5.0 <= hi and hi - lo < 0.5, result["reason"]
     assert abs(result["speed_factor"] - 1.05) < 0.01
     assert "up to a speed factor" in result["reason"]
     # read raw (no speed factor), the 5 % is taken for a larger φ: ln 1.05 / (0.002 · a mean angle of ~10°) ≈ 2.4
-    curves = time_curves(slower, "payload", 3.0, 9.0, runner=_stand_in, n_jobs=1)
+    curves = time_curves(slower, "payload", 3.0, 9.0, runner=_stand_in, n_jobs=1, clock_step_s=0.0)
     raw = raw_interval_from_curves(curves, level=0.999)
     assert raw is None or raw[0] > 5.5, raw
     as_simulated = raw_interval_from_curves(replace(curves, robot=curves.robot - np.log(1.05)), level=0.999)
@@ -82,7 +82,8 @@ def test_a_robot_slower_everywhere_gets_the_same_phi_and_its_speed_factor():
 
 
 def test_a_range_that_misses_the_truth_gives_no_interval():
-    result = times_interval(_measured(AngleTimedRunner(5.0)), "payload", 8.0, 10.0, runner=_stand_in, n_jobs=1)
+    result = times_interval(_measured(AngleTimedRunner(5.0)), "payload", 8.0, 10.0, runner=_stand_in, n_jobs=1,
+                            clock_step_s=0.0)
     assert result["spoke"] and result["interval"] is None and result["phi"] is None
     assert "no φ of 8–10 fits" in result["reason"]
 
@@ -91,9 +92,19 @@ def test_times_that_move_alike_at_every_point_say_nothing():
     def flat(effect, phi):  # φ changes no time: a speed factor explains any φ
         return AngleTimedRunner(float(phi), slope=0.0)
 
-    result = times_interval(_measured(AngleTimedRunner(5.0, slope=0.0)), "payload", 3.0, 7.0, runner=flat, n_jobs=1)
+    result = times_interval(_measured(AngleTimedRunner(5.0, slope=0.0)), "payload", 3.0, 7.0, runner=flat, n_jobs=1,
+                            clock_step_s=0.0)
     assert not result["spoke"] and result["interval"] is None
     assert "cannot narrow it" in result["reason"]
+
+
+def test_differences_within_two_clock_steps_are_ties():
+    # a twin's deterministic points differ from their re-runs by the clock's rounding alone: no evidence
+    from attainment_lite.discrepancy.time_interval import _ties_zeroed
+
+    residual = np.array([[0.001, 0.05], [-0.0019, -0.0021]])
+    tolerance = np.array([0.002, 0.002])
+    assert _ties_zeroed(residual, tolerance).tolist() == [[0.0, 0.05], [0.0, -0.0021]]
 
 
 def test_points_that_fail_at_some_phi_are_left_out_and_too_few_say_nothing():
@@ -124,6 +135,8 @@ def test_bad_input_names_the_field():
         times_interval(measured, "payload", 3.0, 7.0, grid=2, runner=_stand_in)
     with pytest.raises(ValueError, match="max_points"):
         times_interval(measured, "payload", 3.0, 7.0, max_points=0, runner=_stand_in)
+    with pytest.raises(ValueError, match="clock_step_s"):
+        times_interval(measured, "payload", 3.0, 7.0, clock_step_s=-1.0, runner=_stand_in)
     with pytest.raises(ValueError, match="time_s"):
         times_interval(measured.drop(columns="time_s"), "payload", 3.0, 7.0, runner=_stand_in)
     assert MAX_POINTS == 40

@@ -58,9 +58,11 @@ from ..runs.sweep import run_sweep
 from ..sim.effects import EFFECTS
 from ..space import AXES
 from ..validation import check_positive_int, check_probability, check_real, check_seed
+from ..sim.trial import TrialConfig
+from .replay import time_resolution
 from .times import extended_runner, has_times
 
-__all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "REFINE", "WIDEN", "TimeCurves", "interval_from_curves",
+__all__ = ["FINE", "GRID", "MAX_POINTS", "MIN_POINTS", "MIN_SPREAD", "REFINE", "TIE_STEPS", "WIDEN", "TimeCurves", "interval_from_curves",
            "raw_interval_from_curves", "search_range", "time_curves", "times_interval"]
 
 #: Measured successes re-simulated (at each of the GRID values of φ).
@@ -105,12 +107,18 @@ class TimeCurves:
     robot: np.ndarray      # the measured log times of the same points, log seconds
     ends: np.ndarray       # points × 2: log seconds at the grid's two ends, re-run with other seeds
     points: pd.DataFrame   # the measured successes re-run, in the rows' order (the axes of the space)
+    step_s: float = 1.0 / 48  # the coarser of the simulator's clock step and the log's (seconds)
 
 
 def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *, runner=None, n_jobs: int = 2,
-                seed: int = 0, max_points: int = MAX_POINTS, grid: int = GRID, refine: int = REFINE) -> TimeCurves:
+                seed: int = 0, max_points: int = MAX_POINTS, grid: int = GRID, refine: int = REFINE,
+                clock_step_s: float | None = None) -> TimeCurves:
     """Re-simulate the measured successes (at most ``max_points``) at ``grid`` φ of [``low``, ``high``], one seed per
-    point, then at ``refine`` more around the set those give (none: ``refine=0``), and the ends again with other seeds."""
+    point, then at ``refine`` more around the set those give (none: ``refine=0``), and the ends again with other seeds.
+
+    ``clock_step_s``: the step the re-runs write their times in (default the simulator's control period; 0 for a
+    stand-in that writes them exactly); the log's own decimal step, if coarser, is used instead.
+    """
     low, high = check_real(low, "low"), check_real(high, "high")
     if not low < high:
         raise ValueError(f"low and high: expected low < high, got {low!r} and {high!r}")
@@ -138,8 +146,10 @@ def time_curves(measured: pd.DataFrame, effect: str, low: float, high: float, *,
     design = points_design(points, seed=int(rng.integers(2**31 - 1)))
     simulated = log_times(design, phis)
     ends = log_times(points_design(points, seed=int(rng.integers(2**31 - 1))), phis[[0, -1]])
-    robot = np.log(pd.to_numeric(wins["time_s"]).to_numpy(float))
-    curves = TimeCurves(effect, phis, simulated, robot, ends, points)
+    robot_s = pd.to_numeric(wins["time_s"]).to_numpy(float)
+    clock = 1.0 / TrialConfig().control_hz if clock_step_s is None else check_real(clock_step_s, "clock_step_s", low=0.0)
+    step = max(clock, time_resolution(robot_s) or 0.0)
+    curves = TimeCurves(effect, phis, simulated, np.log(robot_s), ends, points, step)
     window = _refine_window(curves) if refine else None
     if window is None:
         return curves
@@ -190,6 +200,12 @@ def _set_ends(fine: np.ndarray, p: np.ndarray, keep: np.ndarray, alpha: float) -
 
 #: Sign flips of the sign-flip test (its p is read to about ±0.01 at 0.1).
 FLIPS = 1999
+#: Clock steps within which a robot's time and the re-run's are a tie. The simulator writes a trial's time in
+#: steps of its control period (1/48 s); the robot's is rounded up to a step, the re-run's read between values
+#: that each were, so up to two steps of a difference are the clocks'. Without this, on the benchmark a
+#: torque limit of 24.22 N·m was left out of every set read (23.88-24.19, 0.0015-0.002 in log time at the points
+#: that decided it: a step on a 10 s trial), whatever the test.
+TIE_STEPS = 2.0
 
 
 def _spearman(d: np.ndarray, sensitivity: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -200,7 +216,13 @@ def _spearman(d: np.ndarray, sensitivity: np.ndarray, seed: int) -> tuple[np.nda
     return np.where(np.isfinite(rho), rho, 0.0), np.where(np.isfinite(p), p, 1.0)  # all tied: nothing against φ
 
 
-def _sign_flip(d: np.ndarray, sensitivity: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
+def _ties_zeroed(residual: np.ndarray, tolerance: np.ndarray) -> np.ndarray:
+    """Residuals within a point's ``tolerance`` (log seconds) set to zero: differences the clocks cannot tell."""
+    return np.where(np.abs(residual) < tolerance[:, None], 0.0, residual)
+
+
+def _sign_flip(d: np.ndarray, sensitivity: np.ndarray, seed: int,
+               tolerance: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The slope of each column of ``d`` (points × φ) on the sensitivities' centred ranks, and its sign-flip p.
 
     Under the true φ each d_i minus the shared offset is the difference of two draws of one
@@ -211,6 +233,8 @@ def _sign_flip(d: np.ndarray, sensitivity: np.ndarray, seed: int) -> tuple[np.nd
     """
     centred = stats.rankdata(sensitivity) - (len(sensitivity) + 1) / 2
     residual = d - np.median(d, axis=0)
+    if tolerance is not None:
+        residual = _ties_zeroed(residual, tolerance)
     observed = centred @ residual
     signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=(FLIPS, len(centred)))
     flipped = (signs * centred) @ residual
@@ -243,7 +267,10 @@ def _read(curves: TimeCurves, level: float, test: str = "sign_flip", seed: int =
         return out
     fine = np.linspace(low, high, FINE)
     sim = _between(phis, simulated, fine)
-    rho, p = (_spearman if test == "spearman" else _sign_flip)(robot[:, None] - sim, sensitivity, seed)
+    if test == "spearman":
+        rho, p = _spearman(robot[:, None] - sim, sensitivity, seed)
+    else:
+        rho, p = _sign_flip(robot[:, None] - sim, sensitivity, seed, TIE_STEPS * curves.step_s / np.exp(robot))
     out.update(fine=fine, p=p)
     keep = p >= 1.0 - level
     result["spoke"] = True
@@ -294,7 +321,7 @@ def raw_interval_from_curves(curves: TimeCurves, level: float = 0.9) -> list[flo
 
 def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float, *, level: float = 0.9,
                    runner=None, n_jobs: int = 2, seed: int = 0, max_points: int = MAX_POINTS,
-                   grid: int = GRID, refine: int = REFINE) -> dict:
+                   grid: int = GRID, refine: int = REFINE, clock_step_s: float | None = None) -> dict:
     """The φ of ``effect`` in [``low``, ``high``] that the measured successes' times do not reject, up to a speed factor.
 
     Parameters
@@ -307,6 +334,8 @@ def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float,
         Default the simulator extended by ``effect`` at φ; a test's stand-in otherwise.
     seed, n_jobs, max_points, grid, refine : the successes drawn and the re-runs' seeds; workers;
         the successes re-run; the φ re-simulated over the range, and then around the first set
+    clock_step_s : the re-runs' clock step (:func:`time_curves`): differences within
+        :data:`TIE_STEPS` of it are ties
 
     Returns
     -------
@@ -320,5 +349,5 @@ def times_interval(measured: pd.DataFrame, effect: str, low: float, high: float,
     """
     level = check_probability(level, "level")
     curves = time_curves(measured, effect, low, high, runner=runner, n_jobs=n_jobs, seed=seed,
-                         max_points=max_points, grid=grid, refine=refine)
+                         max_points=max_points, grid=grid, refine=refine, clock_step_s=clock_step_s)
     return interval_from_curves(curves, level)
