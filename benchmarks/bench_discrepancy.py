@@ -69,6 +69,26 @@ Two parts, on trials simulated once and cached (:mod:`benchmarks.trust_cases`):
   0.102, ice 0.109, payload 0.209, torque 0.115 -- every figure as at stop 41. Part
   ``false_alarms`` at n = 300 only (bfff004; with the replay's times and scatter legs, which
   it had not run with before): 0 / 40 (Wilson upper 0.088; 0 at stop 39).
+- part ``times_interval`` (φ from the successes' times up to a speed factor,
+  :mod:`attainment_lite.discrepancy.time_interval`; targets written 2026-12-25 before its first
+  run). Its first runs, on the n = 150 cases, changed the method three times before the figures
+  below: Spearman's ranks on one stage of five φ held the truth in 18 of the first 23 cases
+  (three payloads, an ice friction, an angle bias missed); then a second stage of φ around the
+  first set and a sign-flip test (exact whatever each point's scatter); then ties within two of
+  the simulator's 1/48 s clock steps (a torque limit of 24.22 N·m had been left out of every set
+  by a step's rounding). So the figures are from the n = 300 cases, which none of those changes
+  looked at (db15dd2, ``ATTAINMENT_BENCH_TIMES_N=300``, 1525 s on an idle machine): the times
+  spoke in 26 of 30 (not for three of four control latencies, nor one ice friction);
+  ``times_interval_coverage_90`` 24 / 26 = 0.923 (Wilson upper 0.979; one miss a payload of 29.67
+  kg below the whole range searched -- the success-and-reasons interval had missed it --, one a
+  payload 0.05 kg outside a 10 kg set); a robot 3 % slower with each trial's own factor
+  (2 %): 0.923; slower on ice only: 0.731 (no target: a discrepancy across the settings, which
+  the set does not allow for); Spearman's ranks on the same re-runs: 0.846. Median widths (of
+  the prior's range) where the times spoke: torque 0.014, angle 0.080, ice 0.120, payload
+  0.226 (the success-and-reasons interval: 0.115, 0.149, 0.109, 0.209); with the times where
+  they spoke, against the pre-#24 widths, ``median_interval_width_with_times_ratio_max`` 0.952
+  (ice; torque 0.067, angle 0.42, latency 0.21, payload 0.65): not met -- the times halve the
+  torque's and the angle's, not the ice's or the payload's.
 
 :data:`TARGETS` were written down (and committed) before the first run of the second
 part. ``ATTAINMENT_BENCH_QUICK=1`` runs a few cases of each for development;
