@@ -157,7 +157,9 @@ def test_the_diagnosis_reports_it_beside_the_interval_when_asked():
         search_range(report["effect"], best["check_low"], best["check_high"])[0])
     assert "φ from the trial times, up to a speed factor" in report_text(report)
     assert '"times_interval"' in report_json(report)
-    assert explain(measured, emulators, **kwargs)["times_interval"] is None  # only when asked
+    import inspect  # only when asked: off by default (a second diagnosis to show it would cost seconds)
+
+    assert inspect.signature(explain).parameters["times_interval"].default is False
 
 
 def test_diagnose_passes_the_flag_and_prints_the_interval(tmp_path, monkeypatch, capsys):
