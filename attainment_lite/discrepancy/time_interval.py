@@ -164,7 +164,7 @@ def _refine_window(curves: TimeCurves) -> tuple[float, float] | None:
     """Where a second stage of φ goes: the first reading's 90 % set widened by its width each side (or by a
     twentieth of the range around the φ the test rejects least, where no φ is kept); None where the times cannot speak."""
     read = _read(curves, 0.9)
-    if read is None or not read["result"]["spoke"]:
+    if not read["result"]["spoke"]:
         return None
     low, high = float(curves.phis[0]), float(curves.phis[-1])
     floor = (high - low) / 20
@@ -243,8 +243,8 @@ def _sign_flip(d: np.ndarray, sensitivity: np.ndarray, seed: int,
     return np.divide(observed, scale, out=np.zeros_like(observed), where=scale > 0), p
 
 
-def _read(curves: TimeCurves, level: float, test: str = "sign_flip", seed: int = 0) -> dict | None:
-    """The rank test along the curves' range: the result's fields, and the fine φ with their p and ρ (None: no test)."""
+def _read(curves: TimeCurves, level: float, test: str = "sign_flip", seed: int = 0) -> dict:
+    """The test along the curves' range: the result's fields, and the fine φ with their p (None where it could not run)."""
     effect, phis = curves.effect, curves.phis
     low, high = float(phis[0]), float(phis[-1])
     complete = np.isfinite(curves.simulated).all(axis=1) & np.isfinite(curves.ends).all(axis=1)
